@@ -1,0 +1,252 @@
+//! Building a [`Robot`] from URDF text (parsed by urdf-rs), with validation that names the element
+//! at fault.
+
+use std::collections::{HashMap, VecDeque};
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use urdf_rs::{Geometry, JointType};
+
+use super::{Joint, JointKind, Link, Motion, PackageMap, Robot};
+use crate::geometry::{Collider, Shape};
+use crate::{Error, Result};
+
+/// Reads the vertices of the mesh file at a resolved path, in the mesh's own units.
+pub type MeshLoader<'a> = dyn FnMut(&Path) -> std::result::Result<Vec<Point3<f64>>, String> + 'a;
+
+/// How to read a URDF: which chain to actuate and where its meshes are.
+#[derive(Debug, Clone, Default)]
+pub struct UrdfOptions {
+    /// First link of the chain; by default the root of the tree.
+    pub base_link: Option<String>,
+    /// Last link of the chain; by default the single leaf below the base link.
+    pub tip_link: Option<String>,
+    /// Folders of the packages that `package://` mesh paths name.
+    pub packages: PackageMap,
+    /// Folder that relative mesh paths start from (the URDF file's folder).
+    pub base_dir: PathBuf,
+}
+
+impl Robot {
+    /// Reads the URDF file at `path`; relative mesh paths start from its folder.
+    pub fn from_urdf_file(path: &Path, options: &UrdfOptions, load_mesh: &mut MeshLoader<'_>) -> Result<Robot> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::urdf(format!("file '{}'", path.display()), e.to_string()))?;
+        let mut options = options.clone();
+        if options.base_dir.as_os_str().is_empty() {
+            options.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        }
+        Robot::from_urdf_str(&text, &options, load_mesh)
+    }
+
+    /// Builds a robot from URDF text. Mesh collision shapes are resolved through
+    /// `options.packages`, read by `load_mesh`, scaled, and replaced by their convex hulls.
+    pub fn from_urdf_str(text: &str, options: &UrdfOptions, load_mesh: &mut MeshLoader<'_>) -> Result<Robot> {
+        let urdf = urdf_rs::read_from_string(text).map_err(|e| Error::urdf("robot", format!("malformed URDF: {e}")))?;
+        let tree = Tree::new(&urdf)?;
+        let base = match &options.base_link {
+            Some(name) => tree.index(name, "base_link")?,
+            None => single(&tree.roots(), &urdf, "root link (pass base_link)")?,
+        };
+        let order = tree.subtree(base);
+        let tip = match &options.tip_link {
+            Some(name) => {
+                let tip = tree.index(name, "tip_link")?;
+                if !order.contains(&tip) {
+                    return Err(Error::argument("tip_link", format!("link '{name}' is not below base link '{}'", urdf.links[base].name)));
+                }
+                tip
+            }
+            None => {
+                let leaves: Vec<_> = order.iter().copied().filter(|&l| tree.children[l].is_empty()).collect();
+                single(&leaves, &urdf, "leaf link (pass tip_link)")?
+            }
+        };
+
+        // The chain's movable joints, base first.
+        let mut chain = Vec::new();
+        let mut link = tip;
+        while link != base {
+            let j = tree.parent_joint[link].expect("links below the base have a parent joint");
+            if urdf.joints[j].joint_type != JointType::Fixed {
+                chain.push(j);
+            }
+            link = tree.link_of(&urdf.joints[j].parent.link);
+        }
+        chain.reverse();
+
+        let new_index: HashMap<usize, usize> = order.iter().enumerate().map(|(new, &old)| (old, new)).collect();
+        let mut joints = Vec::with_capacity(chain.len());
+        for &j in &chain {
+            joints.push(actuated_joint(&urdf.joints[j], new_index[&tree.link_of(&urdf.joints[j].child.link)])?);
+        }
+        let mut links: Vec<Link> = Vec::with_capacity(order.len());
+        for &old in &order {
+            let (parent, origin, motion) = match tree.parent_joint[old].filter(|_| old != base) {
+                None => (None, Isometry3::identity(), Motion::Fixed),
+                Some(j) => {
+                    let joint = &urdf.joints[j];
+                    let origin = pose(&joint.origin, || format!("joint '{}' origin", joint.name))?;
+                    let motion = chain.iter().position(|&c| c == j).map_or(Motion::Fixed, Motion::Actuated);
+                    (Some(new_index[&tree.link_of(&joint.parent.link)]), origin, motion)
+                }
+            };
+            let mut upstream = parent.map(|p| links[p].upstream.clone()).unwrap_or_default();
+            if let Motion::Actuated(dof) = motion {
+                upstream.push(dof);
+            }
+            let colliders = colliders(&urdf.links[old], options, load_mesh)?;
+            links.push(Link { name: urdf.links[old].name.clone(), parent, origin, colliders, motion, upstream });
+        }
+        Ok(Robot::new(urdf.name.clone(), links, joints))
+    }
+}
+
+/// The link tree of a URDF, checked: unique names, joints between existing links, one parent per
+/// link, no cycles, no unsupported joints.
+struct Tree {
+    index: HashMap<String, usize>,
+    names: Vec<String>,
+    parent_joint: Vec<Option<usize>>,
+    children: Vec<Vec<usize>>,
+}
+
+impl Tree {
+    fn new(urdf: &urdf_rs::Robot) -> Result<Self> {
+        let mut index = HashMap::new();
+        for (i, link) in urdf.links.iter().enumerate() {
+            if index.insert(link.name.clone(), i).is_some() {
+                return Err(Error::urdf(format!("link '{}'", link.name), "defined twice"));
+            }
+        }
+        if urdf.links.is_empty() {
+            return Err(Error::urdf("robot", "has no links"));
+        }
+        let n = urdf.links.len();
+        let mut parent_joint: Vec<Option<usize>> = vec![None; n];
+        let mut children = vec![Vec::new(); n];
+        let mut joint_names = HashMap::new();
+        for (j, joint) in urdf.joints.iter().enumerate() {
+            let element = format!("joint '{}'", joint.name);
+            if joint_names.insert(joint.name.as_str(), j).is_some() {
+                return Err(Error::urdf(element, "defined twice"));
+            }
+            let find = |name: &str, role: &str| {
+                index.get(name).copied().ok_or_else(|| Error::urdf(&element, format!("{role} link '{name}' does not exist")))
+            };
+            let parent = find(&joint.parent.link, "parent")?;
+            let child = find(&joint.child.link, "child")?;
+            if let Some(other) = parent_joint[child] {
+                return Err(Error::urdf(element, format!("link '{}' already has parent joint '{}'", joint.child.link, urdf.joints[other].name)));
+            }
+            parent_joint[child] = Some(j);
+            children[parent].push(child);
+        }
+        let tree = Self { index, names: urdf.links.iter().map(|l| l.name.clone()).collect(), parent_joint, children };
+        // Every link reachable from a root, or it sits on a cycle.
+        let mut reached = vec![false; n];
+        for root in tree.roots() {
+            for l in tree.subtree(root) {
+                reached[l] = true;
+            }
+        }
+        if let Some(l) = reached.iter().position(|r| !r) {
+            return Err(Error::urdf(format!("link '{}'", tree.names[l]), "lies on a cycle of joints (a URDF must be a tree)"));
+        }
+        Ok(tree)
+    }
+
+    fn roots(&self) -> Vec<usize> {
+        (0..self.names.len()).filter(|&l| self.parent_joint[l].is_none()).collect()
+    }
+
+    /// `link` and every link below it, each after its parent.
+    fn subtree(&self, link: usize) -> Vec<usize> {
+        let mut order = Vec::new();
+        let mut queue = VecDeque::from([link]);
+        while let Some(l) = queue.pop_front() {
+            order.push(l);
+            queue.extend(self.children[l].iter().copied());
+        }
+        order
+    }
+
+    fn link_of(&self, name: &str) -> usize {
+        self.index[name]
+    }
+
+    fn index(&self, name: &str, argument: &str) -> Result<usize> {
+        self.index.get(name).copied().ok_or_else(|| Error::UnknownLink { name: name.to_owned(), known: self.names.clone() })
+            .map_err(|e| Error::argument(argument, e.to_string()))
+    }
+}
+
+fn single(candidates: &[usize], urdf: &urdf_rs::Robot, what: &str) -> Result<usize> {
+    match candidates {
+        [one] => Ok(*one),
+        _ => {
+            let names: Vec<_> = candidates.iter().map(|&l| format!("'{}'", urdf.links[l].name)).collect();
+            Err(Error::urdf("robot", format!("cannot choose the {what}: candidates are {}", names.join(", "))))
+        }
+    }
+}
+
+fn actuated_joint(joint: &urdf_rs::Joint, link: usize) -> Result<Joint> {
+    let element = format!("joint '{}'", joint.name);
+    if joint.mimic.is_some() {
+        return Err(Error::urdf(element, "mimic joints are not supported"));
+    }
+    let kind = match &joint.joint_type {
+        JointType::Revolute => JointKind::Revolute,
+        JointType::Continuous => JointKind::Continuous,
+        JointType::Prismatic => JointKind::Prismatic,
+        other => return Err(Error::urdf(element, format!("joint type {other:?} is not supported (revolute, continuous, prismatic and fixed are)"))),
+    };
+    let axis = vector(&joint.axis.xyz.0, || format!("{element} axis"))?;
+    let axis = Unit::try_new(axis, 1e-9).ok_or_else(|| Error::urdf(&element, "axis is zero"))?;
+    let limit = &joint.limit;
+    let (lower, upper) = if kind == JointKind::Continuous { (f64::NEG_INFINITY, f64::INFINITY) } else { (limit.lower, limit.upper) };
+    if kind != JointKind::Continuous && !(lower.is_finite() && upper.is_finite() && lower <= upper) {
+        return Err(Error::urdf(element, format!("limits must be finite with lower <= upper, got [{lower}, {upper}]")));
+    }
+    let velocity = if limit.velocity > 0.0 { limit.velocity } else { f64::INFINITY };
+    if limit.velocity.is_nan() || limit.velocity < 0.0 {
+        return Err(Error::urdf(element, format!("velocity limit must be non-negative, got {}", limit.velocity)));
+    }
+    Ok(Joint { name: joint.name.clone(), kind, axis, lower, upper, velocity, link })
+}
+
+fn vector(v: &[f64; 3], element: impl Fn() -> String) -> Result<Vector3<f64>> {
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(Vector3::from(*v))
+    } else {
+        Err(Error::urdf(element(), format!("values must be finite, got {v:?}")))
+    }
+}
+
+fn pose(p: &urdf_rs::Pose, element: impl Fn() -> String) -> Result<Isometry3<f64>> {
+    let xyz = vector(&p.xyz.0, || format!("{} xyz", element()))?;
+    let rpy = vector(&p.rpy.0, || format!("{} rpy", element()))?;
+    Ok(Isometry3::from_parts(Translation3::from(xyz), UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z)))
+}
+
+fn colliders(link: &urdf_rs::Link, options: &UrdfOptions, load_mesh: &mut MeshLoader<'_>) -> Result<Vec<Collider>> {
+    let mut out = Vec::with_capacity(link.collision.len());
+    for (i, collision) in link.collision.iter().enumerate() {
+        let element = format!("link '{}' collision {i}", link.name);
+        let origin = pose(&collision.origin, || format!("{element} origin"))?;
+        let shape = match &collision.geometry {
+            Geometry::Box { size } => Shape::Box { half_extents: vector(&size.0, || format!("{element} box"))? / 2.0 },
+            Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+            Geometry::Cylinder { radius, length } => Shape::Cylinder { radius: *radius, half_length: length / 2.0 },
+            Geometry::Capsule { radius, length } => Shape::Capsule { radius: *radius, half_length: length / 2.0 },
+            Geometry::Mesh { filename, scale } => {
+                let path = options.packages.resolve(filename, &options.base_dir)?;
+                let scale = vector(&scale.map_or([1.0; 3], |s| s.0), || format!("{element} mesh scale"))?;
+                let points = load_mesh(&path).map_err(|message| Error::Mesh { path: path.display().to_string(), message })?;
+                Shape::ConvexHull { points: points.into_iter().map(|p| Point3::from(p.coords.component_mul(&scale))).collect() }
+            }
+        };
+        out.push(Collider::new(shape, origin).map_err(|e| Error::urdf(&element, e.to_string()))?);
+    }
+    Ok(out)
+}
