@@ -1,1 +1,17 @@
+//! Python bindings of comoto-core, imported as `comoto._core`. This crate only converts between
+//! numpy and core types and maps core errors onto the exceptions of `comoto.errors`.
 
+mod convert;
+mod geometry;
+mod robot;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("IIWA14_URDF", comoto_core::IIWA14_URDF)?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<geometry::PyObstacle>()?;
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! The robot model.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use comoto_core::{PackageMap, Robot, UrdfOptions};
+use nalgebra::Point3;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+
+use crate::convert::{matrix, py_err};
+use crate::geometry::{PyObstacle, vector};
+
+/// A robot arm read from URDF (built by `comoto.Robot`).
+#[pyclass(frozen, name = "Robot", module = "comoto._core")]
+pub struct PyRobot {
+    inner: Robot,
+}
+
+#[pymethods]
+impl PyRobot {
+    /// Reads URDF text. `load_mesh(path)` returns the vertices of a mesh file as an (n, 3) array.
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir, package_paths, load_mesh, base_link=None, tip_link=None))]
+    fn from_urdf_str(
+        text: &str,
+        base_dir: PathBuf,
+        package_paths: HashMap<String, PathBuf>,
+        load_mesh: Bound<'_, PyAny>,
+        base_link: Option<String>,
+        tip_link: Option<String>,
+    ) -> PyResult<Self> {
+        let mut packages = PackageMap::new();
+        for (name, root) in package_paths {
+            packages.insert(name, root);
+        }
+        let options = UrdfOptions { base_link, tip_link, packages, base_dir };
+        let mut loader = |path: &std::path::Path| -> Result<Vec<Point3<f64>>, String> {
+            let vertices = load_mesh.call1((path.to_path_buf(),)).map_err(|e| e.value(load_mesh.py()).to_string())?;
+            let vertices: PyReadonlyArray2<'_, f64> = vertices.extract().map_err(|e| format!("load_mesh must return a float (n, 3) array: {e}"))?;
+            let v = vertices.as_array();
+            if v.ncols() != 3 {
+                return Err(format!("expected (n, 3) vertices, got shape {:?}", v.shape()));
+            }
+            Ok((0..v.nrows()).map(|i| Point3::new(v[[i, 0]], v[[i, 1]], v[[i, 2]])).collect())
+        };
+        Ok(Self { inner: Robot::from_urdf_str(text, &options, &mut loader).map_err(py_err)? })
+    }
+
+    #[staticmethod]
+    fn iiwa14() -> Self {
+        Self { inner: Robot::iiwa14() }
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    #[getter]
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.inner.joints().iter().map(|j| j.name.clone()).collect()
+    }
+
+    #[getter]
+    fn joint_kinds(&self) -> Vec<String> {
+        self.inner.joints().iter().map(|j| format!("{:?}", j.kind).to_lowercase()).collect()
+    }
+
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.inner.links().iter().map(|l| l.name.clone()).collect()
+    }
+
+    /// (lower, upper, velocity) limits per joint.
+    #[getter]
+    fn limits(&self) -> Vec<(f64, f64, f64)> {
+        self.inner.joints().iter().map(|j| (j.lower, j.upper, j.velocity)).collect()
+    }
+
+    /// `T_base_link` of every link, in the order of `link_names`.
+    fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+        let frames = self.inner.fk(&vector(q)).map_err(py_err)?;
+        Ok(frames.iter().map(|f| matrix(py, f)).collect())
+    }
+
+    /// The 6 x dof geometric Jacobian (linear rows first) of `point`, fixed in `link`.
+    fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, link: &str, point: [f64; 3]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let link = self.inner.link_index(link).map_err(py_err)?;
+        let j = self.inner.jacobian(&vector(q), link, &Point3::from(point)).map_err(py_err)?;
+        Ok(Array2::from_shape_fn((6, j.ncols()), |(r, c)| j[(r, c)]).into_pyarray(py))
+    }
+
+    /// Signed distance between a link and an obstacle: (distance, point on the link, point on the
+    /// obstacle, normal from the obstacle to the link, gradient with respect to the joints).
+    #[allow(clippy::type_complexity)]
+    fn signed_distance(&self, q: PyReadonlyArray1<'_, f64>, link: &str, obstacle: &PyObstacle) -> PyResult<(f64, [f64; 3], [f64; 3], [f64; 3], Vec<f64>)> {
+        let link = self.inner.link_index(link).map_err(py_err)?;
+        let (sd, gradient) = self.inner.signed_distance(&vector(q), link, &obstacle.inner).map_err(py_err)?;
+        Ok((sd.distance, sd.point_link.coords.into(), sd.point_obstacle.coords.into(), sd.normal.into_inner().into(), gradient))
+    }
+}

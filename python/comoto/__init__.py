@@ -1,0 +1,28 @@
+"""comoto: anticipatory human-robot collaboration (the CoMOTO method of Jain et al., IROS 2020).
+
+It predicts a person's motion and re-optimizes a robot arm's trajectory around it. The robot model,
+geometry and optimizer live in a Rust core (:mod:`comoto._core`); this package is its Python front.
+"""
+
+from ._core import __version__
+from .errors import ComotoError, GeometryError, InputError, MeshError, UnknownLinkError, URDFError
+from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
+from .robot import Robot, SignedDistance
+
+__all__ = [
+    "__version__",
+    "Robot",
+    "SignedDistance",
+    "Obstacle",
+    "Box",
+    "Sphere",
+    "Cylinder",
+    "Capsule",
+    "ConvexHull",
+    "ComotoError",
+    "URDFError",
+    "MeshError",
+    "InputError",
+    "UnknownLinkError",
+    "GeometryError",
+]

@@ -1,0 +1,28 @@
+"""Exceptions raised by comoto. Every one derives from :class:`ComotoError`."""
+
+
+class ComotoError(Exception):
+    """Base class of every error that comoto raises."""
+
+
+class URDFError(ComotoError, ValueError):
+    """A robot description that cannot be read: the message names the element and what is wrong."""
+
+
+class MeshError(URDFError):
+    """A mesh of a robot description that cannot be resolved or loaded."""
+
+
+class InputError(ComotoError, ValueError):
+    """An invalid argument: the message names the argument and what is wrong."""
+
+
+class UnknownLinkError(InputError, LookupError):
+    """A link name that the robot does not have; the message lists the ones it has."""
+
+
+class GeometryError(ComotoError, ValueError):
+    """A degenerate shape or an unanswerable geometric query."""
+
+
+__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "UnknownLinkError", "GeometryError"]

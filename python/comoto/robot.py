@@ -1,0 +1,145 @@
+"""The robot model: a serial arm read from URDF, its forward kinematics, Jacobians and signed
+distances to obstacles. Units: metres and radians; poses are 4x4 transforms in the base frame."""
+
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from . import _core
+from ._mesh import read_vertices
+from ._validation import as_float_array
+from .errors import InputError, URDFError
+
+_DATA = Path(__file__).parent / "data"
+
+
+class SignedDistance(NamedTuple):
+    """Signed distance between a link and an obstacle (negative when they overlap)."""
+
+    distance: float
+    """Distance in metres; minus the penetration depth when overlapping."""
+    point_link: np.ndarray
+    """Witness point on the link, base frame."""
+    point_obstacle: np.ndarray
+    """Witness point on the obstacle, base frame."""
+    normal: np.ndarray
+    """Unit normal from the obstacle towards the link."""
+    gradient: np.ndarray
+    """d distance / d q, one entry per joint."""
+
+
+class Robot:
+    """A serial robot arm. Build one with :meth:`from_urdf` or :meth:`iiwa14`.
+
+    The actuated joints are the movable joints between the base link and the tip link; links
+    attached off that chain move with it, and joints off the chain are held at zero.
+    """
+
+    def __init__(self, core):
+        self._core = core
+        self._link_index = {name: i for i, name in enumerate(core.link_names)}
+
+    @classmethod
+    def from_urdf(cls, path, package_paths=None, base_link=None, tip_link=None):
+        """Read a URDF file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The URDF file. Relative mesh paths start from its folder.
+        package_paths : dict of str to path, optional
+            Folder of each package that ``package://NAME/...`` mesh paths name. A path that
+            leaves its package's folder is refused. ROS is never asked.
+        base_link, tip_link : str, optional
+            Ends of the actuated chain; by default the root link and the single leaf below it.
+        """
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as error:
+            raise URDFError(f"file '{path}': {error.strerror if isinstance(error, OSError) else error}") from None
+        return cls.from_urdf_string(text, base_dir=path.parent, package_paths=package_paths, base_link=base_link, tip_link=tip_link)
+
+    @classmethod
+    def from_urdf_string(cls, text, base_dir=".", package_paths=None, base_link=None, tip_link=None):
+        """Read URDF text; relative mesh paths start from ``base_dir``. See :meth:`from_urdf`."""
+        packages = {str(name): str(Path(root).resolve()) for name, root in (package_paths or {}).items()}
+        core = _core.Robot.from_urdf_str(str(text), str(Path(base_dir).resolve()), packages, read_vertices, base_link, tip_link)
+        return cls(core)
+
+    @classmethod
+    def iiwa14(cls):
+        """The built-in KUKA LBR iiwa 14 R820 (7 joints, ``base_link`` to ``tool0``, capsule
+        collision shapes)."""
+        return cls(_core.Robot.iiwa14())
+
+    @staticmethod
+    def iiwa14_urdf_path():
+        """Path of the built-in iiwa's URDF file."""
+        return _DATA / "iiwa14.urdf"
+
+    @property
+    def name(self):
+        return self._core.name
+
+    @property
+    def dof(self):
+        """Number of actuated joints."""
+        return self._core.dof
+
+    @property
+    def joint_names(self):
+        return list(self._core.joint_names)
+
+    @property
+    def link_names(self):
+        """Every link, base first, each after its parent."""
+        return list(self._core.link_names)
+
+    @property
+    def lower_limits(self):
+        return np.array([lo for lo, _, _ in self._core.limits])
+
+    @property
+    def upper_limits(self):
+        return np.array([hi for _, hi, _ in self._core.limits])
+
+    @property
+    def velocity_limits(self):
+        """Per joint, rad/s (m/s for prismatic joints); ``inf`` where the URDF gives none."""
+        return np.array([v for _, _, v in self._core.limits])
+
+    def _q(self, q):
+        return as_float_array(q, "q", ndim=1)
+
+    def _link(self, link):
+        if not isinstance(link, str):
+            raise InputError(f"link: expected a link name, got {type(link).__name__}")
+        return link
+
+    def fk(self, q, link=None):
+        """Forward kinematics at ``q``: ``{link name: T_base_link}`` of every link, or the one 4x4
+        ``T_base_link`` of ``link``."""
+        frames = self._core.fk(self._q(q))
+        if link is None:
+            return dict(zip(self._core.link_names, frames))
+        self._link(link)
+        if link not in self._link_index:
+            self._core.jacobian(np.zeros(self.dof), link, (0.0, 0.0, 0.0))  # raises UnknownLinkError
+        return frames[self._link_index[link]]
+
+    def jacobian(self, q, link, point=(0.0, 0.0, 0.0)):
+        """The 6 x dof geometric Jacobian of ``point`` (in ``link``'s frame) at ``q``: linear
+        velocity rows first, then the link's angular velocity, both in the base frame."""
+        point = as_float_array(point, "point", shape=(3,))
+        return self._core.jacobian(self._q(q), self._link(link), tuple(point))
+
+    def signed_distance(self, q, link, obstacle):
+        """Signed distance between ``link``'s collision shapes and ``obstacle`` at ``q``, with
+        witness points, normal and gradient; see :class:`SignedDistance`."""
+        distance, p_link, p_obstacle, normal, gradient = self._core.signed_distance(self._q(q), self._link(link), obstacle._core)
+        return SignedDistance(distance, np.array(p_link), np.array(p_obstacle), np.array(normal), np.array(gradient))
+
+    def __repr__(self):
+        return f"Robot({self.name!r}, dof={self.dof}, {self.link_names[0]!r} -> {self.link_names[-1]!r})"
