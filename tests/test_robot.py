@@ -1,0 +1,166 @@
+"""The robot model against yourdfpy and the reference descriptions, and its Jacobians against
+finite differences."""
+
+import numpy as np
+import pytest
+import io
+import xml.etree.ElementTree as ET
+
+import yourdfpy
+
+import comoto
+
+IIWA_LINKS = ["base_link"] + [f"link_{i}" for i in range(1, 8)] + ["tool0"]
+
+
+def kinematics_only(path):
+    """A yourdfpy model of the URDF at ``path`` without its collision and visual elements
+    (yourdfpy does not know capsules, and kinematics need no geometry)."""
+    root = ET.parse(path).getroot()
+    for link in root.iter("link"):
+        for element in link.findall("collision") + link.findall("visual"):
+            link.remove(element)
+    return yourdfpy.URDF.load(io.BytesIO(ET.tostring(root)), load_meshes=False, build_collision_scene_graph=False)
+
+
+def random_configurations(robot, rng, n):
+    lower = np.maximum(robot.lower_limits, -np.pi)
+    upper = np.minimum(robot.upper_limits, np.pi)
+    return rng.uniform(lower, upper, size=(n, robot.dof))
+
+
+def assert_fk_matches_yourdfpy(robot, urdf, rng, n=300):
+    base = robot.link_names[0]
+    for q in random_configurations(robot, rng, n):
+        urdf.update_cfg(dict(zip(robot.joint_names, q)))
+        frames = robot.fk(q)
+        for link, pose in frames.items():
+            np.testing.assert_allclose(pose, urdf.get_transform(link, base), atol=1e-9, err_msg=link)
+
+
+def tesseract(reference_dir):
+    return {"tesseract": reference_dir / "tesseract"}
+
+
+def test_builtin_iiwa_matches_yourdfpy(rng):
+    robot = comoto.Robot.iiwa14()
+    assert robot.link_names == IIWA_LINKS
+    assert robot.joint_names == [f"joint_a{i}" for i in range(1, 8)]
+    assert_fk_matches_yourdfpy(robot, kinematics_only(comoto.Robot.iiwa14_urdf_path()), rng)
+
+
+def test_reference_iiwa_matches_yourdfpy_and_the_builtin(reference_dir, rng):
+    path = reference_dir / "tesseract/support/urdf/lbr_iiwa_14_r820.urdf"
+    robot = comoto.Robot.from_urdf(path, package_paths=tesseract(reference_dir), tip_link="tool0")
+    assert_fk_matches_yourdfpy(robot, kinematics_only(path), rng)
+    builtin = comoto.Robot.iiwa14()
+    assert builtin.joint_names == robot.joint_names
+    np.testing.assert_array_equal(builtin.lower_limits, robot.lower_limits)
+    np.testing.assert_array_equal(builtin.velocity_limits, robot.velocity_limits)
+    for q in random_configurations(robot, rng, 300):
+        np.testing.assert_allclose(builtin.fk(q, "tool0"), robot.fk(q, "tool0"), atol=1e-9)
+
+
+def test_reference_abb_matches_yourdfpy(reference_dir, rng):
+    path = reference_dir / "tesseract/support/urdf/abb_irb2400.urdf"
+    robot = comoto.Robot.from_urdf(path, package_paths=tesseract(reference_dir), tip_link="tool0")
+    assert robot.dof == 6
+    # "base" hangs off base_link by a fixed joint: it is a link of the robot, not of the chain.
+    assert "base" in robot.link_names
+    assert_fk_matches_yourdfpy(robot, kinematics_only(path), rng)
+
+
+def distance_to_hull(vertices, point):
+    """Distance from ``point`` to the convex hull of ``vertices``: the nearest convex combination."""
+    from scipy.optimize import minimize
+
+    n = len(vertices)
+    result = minimize(
+        lambda w: np.sum((w @ vertices - point) ** 2),
+        np.full(n, 1.0 / n),
+        jac=lambda w: 2 * vertices @ (w @ vertices - point),
+        bounds=[(0, 1)] * n,
+        constraints=[{"type": "eq", "fun": lambda w: w.sum() - 1, "jac": lambda w: np.ones(n)}],
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    return np.sqrt(result.fun)
+
+
+def test_reference_meshes_become_their_convex_hulls(reference_dir, rng):
+    import trimesh
+
+    path = reference_dir / "tesseract/support/urdf/lbr_iiwa_14_r820.urdf"
+    robot = comoto.Robot.from_urdf(path, package_paths=tesseract(reference_dir), tip_link="tool0")
+    q = random_configurations(robot, rng, 1)[0]
+    for link in ["link_1", "link_4", "link_7"]:
+        vertices = trimesh.load(reference_dir / f"tesseract/support/meshes/lbr_iiwa_14_r820/collision/{link}.stl").vertices
+        pose = robot.fk(q, link)
+        world = vertices @ pose[:3, :3].T + pose[:3, 3]
+        for u in rng.normal(size=(4, 3)):
+            centre = world.mean(axis=0) + 0.4 * u / np.linalg.norm(u)
+            sd = robot.signed_distance(q, link, comoto.Sphere(0.05, centre))
+            assert sd.distance == pytest.approx(distance_to_hull(world, centre) - 0.05, abs=1e-6)
+
+
+def test_builtin_capsules_cover_the_reference_meshes(reference_dir):
+    """Every vertex of the reference iiwa's collision meshes lies inside the built-in capsules."""
+    import trimesh
+
+    robot = comoto.Robot.iiwa14()
+    q = np.zeros(7)
+    frames = robot.fk(q)
+    for link in IIWA_LINKS[:-1]:
+        vertices = trimesh.load(reference_dir / f"tesseract/support/meshes/lbr_iiwa_14_r820/collision/{link}.stl").vertices
+        world = vertices @ frames[link][:3, :3].T + frames[link][:3, 3]
+        # A point is inside the link's shape when a tiny sphere there overlaps it.
+        for p in world[:: max(1, len(world) // 60)]:
+            assert robot.signed_distance(q, link, comoto.Sphere(1e-4, p)).distance < 0, (link, p)
+
+
+def test_jacobian_matches_finite_differences(rng):
+    robot = comoto.Robot.iiwa14()
+    h = 1e-6
+    for q in random_configurations(robot, rng, 20):
+        point = rng.uniform(-0.1, 0.1, 3)
+        jac = robot.jacobian(q, "link_6", point)
+        for j in range(robot.dof):
+            dq = np.zeros(7)
+            dq[j] = h
+            plus, minus = robot.fk(q + dq, "link_6"), robot.fk(q - dq, "link_6")
+            velocity = (plus[:3, :3] @ point + plus[:3, 3] - minus[:3, :3] @ point - minus[:3, 3]) / (2 * h)
+            np.testing.assert_allclose(jac[:3, j], velocity, atol=1e-6)
+            # Angular velocity: the skew part of dR R^T.
+            omega = (plus[:3, :3] - minus[:3, :3]) / (2 * h) @ robot.fk(q, "link_6")[:3, :3].T
+            np.testing.assert_allclose(jac[3:, j], [omega[2, 1], omega[0, 2], omega[1, 0]], atol=1e-6)
+
+
+def test_signed_distance_to_a_sphere_and_its_gradient(rng):
+    robot = comoto.Robot.iiwa14()
+    for q in random_configurations(robot, rng, 20):
+        tool = robot.fk(q, "link_7")
+        centre = tool[:3, 3] + rng.uniform(-0.3, 0.3, 3)
+        sphere = comoto.Sphere(0.05, centre)
+        sd = robot.signed_distance(q, "link_7", sphere)
+        # Closed form: link_7's capsule is the segment between its cap centres, grown by 0.057.
+        axis_angle = -0.876058
+        axis = np.array([0.0, -np.sin(axis_angle), np.cos(axis_angle)])
+        mid = np.array([0.0, 0.006, 0.089])
+        a, b = mid - axis * 0.0078, mid + axis * 0.0078
+        a, b = (tool[:3, :3] @ p + tool[:3, 3] for p in (a, b))
+        t = np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+        assert sd.distance == pytest.approx(np.linalg.norm(centre - (a + t * (b - a))) - 0.057 - 0.05, abs=1e-9)
+        h = 1e-6
+        for j in range(7):
+            dq = np.zeros(7)
+            dq[j] = h
+            fd = (robot.signed_distance(q + dq, "link_7", sphere).distance - robot.signed_distance(q - dq, "link_7", sphere).distance) / (2 * h)
+            assert sd.gradient[j] == pytest.approx(fd, abs=1e-6)
+
+
+def test_fk_of_one_link_and_repr():
+    robot = comoto.Robot.iiwa14()
+    pose = robot.fk(np.zeros(7), "tool0")
+    assert pose.shape == (4, 4)
+    assert pose[2, 3] == pytest.approx(1.306)
+    assert "dof=7" in repr(robot)

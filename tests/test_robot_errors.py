@@ -1,0 +1,127 @@
+"""Bad robot descriptions and bad arguments raise clear comoto exceptions."""
+
+import numpy as np
+import pytest
+
+import comoto
+
+LINK = '<link name="{}"/>'
+JOINT = """<joint name="{name}" type="{type}">
+  <parent link="{parent}"/><child link="{child}"/>
+  <origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="0 0 1"/>
+  <limit lower="-1" upper="1" velocity="1" effort="1"/>{extra}
+</joint>"""
+
+
+def urdf(links=("a", "b", "c"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c")), xyz="0 0 0.1", extra=""):
+    body = "".join(LINK.format(name) for name in links)
+    body += "".join(JOINT.format(name=n, type=t, parent=p, child=c, xyz=xyz, extra=extra) for n, t, p, c in joints)
+    return f'<robot name="test">{body}</robot>'
+
+
+def test_the_template_is_valid():
+    robot = comoto.Robot.from_urdf_string(urdf())
+    assert robot.dof == 2 and robot.link_names == ["a", "b", "c"]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('<robot name="r"><link name="a"/>', "malformed URDF"),
+        ("not xml at all", "malformed URDF"),
+        (urdf(joints=(("j1", "banana", "a", "b"), ("j2", "revolute", "b", "c"))), "unknown variant `banana`"),
+        (urdf(joints=(("j1", "revolute", "x", "b"), ("j2", "revolute", "b", "c"))), "joint 'j1': parent link 'x' does not exist"),
+        (urdf(joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("j3", "revolute", "c", "b"))), "link 'b' already has parent joint 'j1'"),
+        (urdf(links=("a", "b", "c", "d"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "c", "d"), ("j3", "revolute", "d", "c"))), "cycle"),
+        (urdf(xyz="0 nan 0"), "joint 'j1' origin xyz: values must be finite"),
+        (urdf(extra='<mimic joint="j1"/>'), "mimic joints are not supported"),
+        (urdf(joints=(("j1", "floating", "a", "b"), ("j2", "revolute", "b", "c"))), "joint type Floating is not supported"),
+        (urdf(links=("a", "b", "c"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "a", "c"))), "candidates are 'b', 'c'"),
+        (urdf(links=("a", "a")), "link 'a': defined twice"),
+        ('<robot name="r"></robot>', "no links"),
+    ],
+)
+def test_bad_urdf(text, message):
+    with pytest.raises(comoto.URDFError, match=message.replace("(", r"\(")):
+        comoto.Robot.from_urdf_string(text)
+
+
+def test_missing_file_names_it(tmp_path):
+    with pytest.raises(comoto.URDFError, match="nowhere.urdf"):
+        comoto.Robot.from_urdf(tmp_path / "nowhere.urdf")
+
+
+def test_unknown_base_or_tip_link():
+    with pytest.raises(comoto.InputError, match="tip_link: unknown link 'hand'"):
+        comoto.Robot.from_urdf_string(urdf(), tip_link="hand")
+    with pytest.raises(comoto.InputError, match="tip_link: link 'a' is not below base link 'b'"):
+        comoto.Robot.from_urdf_string(urdf(), base_link="b", tip_link="a")
+
+
+MESH_LINK = '<link name="{}"><collision><geometry><mesh filename="{}"/></geometry></collision></link>'
+
+
+def test_mesh_paths(tmp_path):
+    import trimesh
+
+    (tmp_path / "pkg" / "meshes").mkdir(parents=True)
+    trimesh.creation.box((0.2, 0.2, 0.2)).export(tmp_path / "pkg" / "meshes" / "box.stl")
+    (tmp_path / "secret.stl").write_bytes((tmp_path / "pkg" / "meshes" / "box.stl").read_bytes())
+
+    def one_link(filename):
+        return f'<robot name="r">{MESH_LINK.format("a", filename)}</robot>'
+
+    robot = comoto.Robot.from_urdf_string(one_link("package://pkg/meshes/box.stl"), package_paths={"pkg": tmp_path / "pkg"})
+    assert robot.signed_distance([], "a", comoto.Sphere(0.1, [1.0, 0, 0])).distance == pytest.approx(0.8)
+    # Relative to the URDF's folder.
+    robot = comoto.Robot.from_urdf_string(one_link("meshes/box.stl"), base_dir=tmp_path / "pkg")
+    assert robot.signed_distance([], "a", comoto.Sphere(0.1, [0, 1.0, 0])).distance == pytest.approx(0.8)
+    with pytest.raises(comoto.MeshError, match="escapes the root of package 'pkg'"):
+        comoto.Robot.from_urdf_string(one_link("package://pkg/../secret.stl"), package_paths={"pkg": tmp_path / "pkg"})
+    with pytest.raises(comoto.MeshError, match="package 'other' is not in the package map"):
+        comoto.Robot.from_urdf_string(one_link("package://other/box.stl"), package_paths={"pkg": tmp_path / "pkg"})
+    with pytest.raises(comoto.MeshError, match="missing.stl': file not found"):
+        comoto.Robot.from_urdf_string(one_link("package://pkg/missing.stl"), package_paths={"pkg": tmp_path / "pkg"})
+
+
+@pytest.mark.parametrize(
+    "q, message",
+    [
+        (np.zeros(6), "q: expected 7 joint values, got 6"),
+        (np.zeros((7, 1)), r"q: expected 1 dimension\(s\)"),
+        ([0, 0, 0, np.nan, 0, 0, 0], "q: contains NaN"),
+        ([0, 0, 0, np.inf, 0, 0, 0], "q: contains NaN or infinite"),
+        (["a"] * 7, "q: expected an array of numbers"),
+    ],
+)
+def test_bad_configuration(q, message):
+    robot = comoto.Robot.iiwa14()
+    for call in (lambda: robot.fk(q), lambda: robot.jacobian(q, "tool0"), lambda: robot.signed_distance(q, "link_7", comoto.Sphere(0.1))):
+        with pytest.raises(comoto.InputError, match=message):
+            call()
+
+
+def test_unknown_link_lists_the_known_ones():
+    robot = comoto.Robot.iiwa14()
+    for call in (lambda: robot.fk(np.zeros(7), "hand"), lambda: robot.jacobian(np.zeros(7), "hand")):
+        with pytest.raises(comoto.UnknownLinkError, match="unknown link 'hand'.*tool0"):
+            call()
+    with pytest.raises(comoto.InputError, match="'tool0' has no collision geometry"):
+        robot.signed_distance(np.zeros(7), "tool0", comoto.Sphere(0.1))
+
+
+def test_bad_obstacles():
+    with pytest.raises(comoto.GeometryError, match="sphere radius must be finite and positive"):
+        comoto.Sphere(-1.0)
+    with pytest.raises(comoto.InputError, match=r"size: expected shape \(3\)"):
+        comoto.Box([1.0, 2.0])
+    with pytest.raises(comoto.InputError, match="pose: the rotation block must be a proper rotation"):
+        comoto.Box([1.0, 1.0, 1.0], pose=np.diag([1.0, 1.0, -1.0, 1.0]))
+    with pytest.raises(comoto.GeometryError, match="flat"):
+        comoto.ConvexHull([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]])
+
+
+def test_error_hierarchy():
+    assert issubclass(comoto.URDFError, comoto.ComotoError) and issubclass(comoto.URDFError, ValueError)
+    assert issubclass(comoto.MeshError, comoto.URDFError)
+    assert issubclass(comoto.UnknownLinkError, LookupError)
