@@ -1,0 +1,56 @@
+"""Type stubs of the native extension (crates/comoto-py)."""
+
+from collections.abc import Callable
+from os import PathLike
+from typing import final
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__: list[str]
+__version__: str
+IIWA14_URDF: str
+
+@final
+class Obstacle:
+    @staticmethod
+    def cuboid(size: tuple[float, float, float] | list[float], pose: NDArray[np.float64]) -> Obstacle: ...
+    @staticmethod
+    def sphere(radius: float, pose: NDArray[np.float64]) -> Obstacle: ...
+    @staticmethod
+    def cylinder(radius: float, length: float, pose: NDArray[np.float64]) -> Obstacle: ...
+    @staticmethod
+    def capsule(radius: float, length: float, pose: NDArray[np.float64]) -> Obstacle: ...
+    @staticmethod
+    def convex_hull(points: NDArray[np.float64], pose: NDArray[np.float64]) -> Obstacle: ...
+
+@final
+class Robot:
+    @staticmethod
+    def from_urdf_str(
+        text: str,
+        base_dir: str | PathLike[str],
+        package_paths: dict[str, str | PathLike[str]],
+        load_mesh: Callable[[PathLike[str]], NDArray[np.float64]],
+        base_link: str | None = None,
+        tip_link: str | None = None,
+    ) -> Robot: ...
+    @staticmethod
+    def iiwa14() -> Robot: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def joint_kinds(self) -> list[str]: ...
+    @property
+    def link_names(self) -> list[str]: ...
+    @property
+    def limits(self) -> list[tuple[float, float, float]]: ...
+    def fk(self, q: NDArray[np.float64]) -> list[NDArray[np.float64]]: ...
+    def jacobian(self, q: NDArray[np.float64], link: str, point: tuple[float, float, float]) -> NDArray[np.float64]: ...
+    def signed_distance(
+        self, q: NDArray[np.float64], link: str, obstacle: Obstacle
+    ) -> tuple[float, list[float], list[float], list[float], list[float]]: ...
