@@ -7,7 +7,7 @@ from typing import final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__: list[str]
+__all__ = ["IIWA14_URDF", "Obstacle", "Robot", "__version__"]
 __version__: str
 IIWA14_URDF: str
 
