@@ -80,13 +80,19 @@ pub struct Robot {
     name: String,
     links: Vec<Link>,
     joints: Vec<Joint>,
+    tip: usize,
     link_index: HashMap<String, usize>,
 }
 
 impl Robot {
-    pub(crate) fn new(name: String, links: Vec<Link>, joints: Vec<Joint>) -> Self {
+    pub(crate) fn new(name: String, links: Vec<Link>, joints: Vec<Joint>, tip: usize) -> Self {
         let link_index = links.iter().enumerate().map(|(i, l)| (l.name.clone(), i)).collect();
-        Self { name, links, joints, link_index }
+        Self { name, links, joints, tip, link_index }
+    }
+
+    /// Index of the chain's last link (the end effector's frame).
+    pub fn tip_link(&self) -> usize {
+        self.tip
     }
 
     /// The robot's name in the URDF.

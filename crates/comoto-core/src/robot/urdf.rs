@@ -97,7 +97,7 @@ impl Robot {
             let colliders = colliders(&urdf.links[old], options, load_mesh)?;
             links.push(Link { name: urdf.links[old].name.clone(), parent, origin, colliders, motion, upstream });
         }
-        Ok(Robot::new(urdf.name.clone(), links, joints))
+        Ok(Robot::new(urdf.name.clone(), links, joints, new_index[&tip]))
     }
 }
 

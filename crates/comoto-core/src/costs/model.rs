@@ -1,0 +1,185 @@
+//! The convex model of the objective around a trajectory `x`, as a function of the step `delta`:
+//! `constant + g' delta + 1/2 delta' H delta + sum_k w_k max(0, c_k + a_k' delta)
+//!  + sum_k w_k || c_k + J_k delta ||`.
+//!
+//! `H` is block-banded in time: block `(t, t + k)` for `k <= BANDWIDTH` (waypoint `t` couples only
+//! to its near neighbours). Steps are indexed like `x`: `t * dof + j`.
+
+use nalgebra::{DMatrix, Matrix3xX, Vector3};
+
+/// How many waypoints apart two variables of a quadratic term may be.
+pub const BANDWIDTH: usize = 2;
+
+/// `w * max(0, constant + sum a_i delta_i)`.
+#[derive(Debug, Clone)]
+pub struct Hinge {
+    /// Weight.
+    pub weight: f64,
+    /// Value of the hinge's argument at `delta = 0`.
+    pub constant: f64,
+    /// `(variable index, coefficient)`; the pattern of indices must not change between iterations.
+    pub entries: Vec<(usize, f64)>,
+}
+
+/// `w * || constant + sum J_i delta_i ||` with 3-vectors `J_i`: a second-order cone.
+#[derive(Debug, Clone)]
+pub struct Norm {
+    /// Weight.
+    pub weight: f64,
+    /// The vector at `delta = 0`.
+    pub constant: Vector3<f64>,
+    /// `(variable index, column)`; the pattern of indices must not change between iterations.
+    pub entries: Vec<(usize, Vector3<f64>)>,
+}
+
+/// The convex model being assembled; see the module documentation.
+#[derive(Debug, Clone)]
+pub struct ConvexModel {
+    dof: usize,
+    n_timesteps: usize,
+    /// The model's value at `delta = 0` apart from hinges and norms.
+    pub constant: f64,
+    /// `g`.
+    pub gradient: Vec<f64>,
+    hessian: Vec<DMatrix<f64>>,
+    /// The hinge terms.
+    pub hinges: Vec<Hinge>,
+    /// The norm terms.
+    pub norms: Vec<Norm>,
+}
+
+impl ConvexModel {
+    /// An empty model for `n_timesteps` waypoints of `dof` joints.
+    pub fn new(dof: usize, n_timesteps: usize) -> Self {
+        Self {
+            dof,
+            n_timesteps,
+            constant: 0.0,
+            gradient: vec![0.0; dof * n_timesteps],
+            hessian: vec![DMatrix::zeros(dof, dof); n_timesteps * (BANDWIDTH + 1)],
+            hinges: Vec::new(),
+            norms: Vec::new(),
+        }
+    }
+
+    /// Empties the model, keeping its buffers.
+    pub fn clear(&mut self) {
+        self.constant = 0.0;
+        self.gradient.fill(0.0);
+        self.hessian.iter_mut().for_each(|h| h.fill(0.0));
+        self.hinges.clear();
+        self.norms.clear();
+    }
+
+    /// Number of joints per waypoint.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Number of waypoints.
+    pub fn n_timesteps(&self) -> usize {
+        self.n_timesteps
+    }
+
+    /// Block `(t, t + k)` of `H`.
+    pub fn hessian_block(&self, t: usize, k: usize) -> &DMatrix<f64> {
+        &self.hessian[t * (BANDWIDTH + 1) + k]
+    }
+
+    fn hessian_block_mut(&mut self, ta: usize, tb: usize) -> &mut DMatrix<f64> {
+        debug_assert!(ta <= tb && tb - ta <= BANDWIDTH, "blocks ({ta}, {tb}) are outside the band");
+        &mut self.hessian[ta * (BANDWIDTH + 1) + (tb - ta)]
+    }
+
+    /// Adds `weight * g' delta_t`.
+    pub fn add_linear(&mut self, weight: f64, t: usize, g: impl IntoIterator<Item = f64>) {
+        for (j, v) in g.into_iter().enumerate() {
+            self.gradient[t * self.dof + j] += weight * v;
+        }
+    }
+
+    /// Adds `weight * (r0 + g' delta_t)^2` (a Gauss-Newton model of a squared scalar residual).
+    pub fn add_residual(&mut self, weight: f64, t: usize, r0: f64, g: &[f64]) {
+        self.constant += weight * r0 * r0;
+        self.add_linear(2.0 * weight * r0, t, g.iter().copied());
+        let block = self.hessian_block_mut(t, t);
+        for a in 0..g.len() {
+            for b in 0..g.len() {
+                block[(a, b)] += 2.0 * weight * g[a] * g[b];
+            }
+        }
+    }
+
+    /// Adds `weight * || r0 + J delta_t ||^2` for a 3-vector residual.
+    pub fn add_residual3(&mut self, weight: f64, t: usize, r0: &Vector3<f64>, jacobian: &Matrix3xX<f64>) {
+        self.constant += weight * r0.norm_squared();
+        self.add_linear(2.0 * weight, t, (jacobian.transpose() * r0).iter().copied());
+        let jtj = jacobian.transpose() * jacobian;
+        *self.hessian_block_mut(t, t) += jtj * (2.0 * weight);
+    }
+
+    /// Adds `weight * || sum_k c_k q_{t_k} ||^2` over every joint for the linear combination of
+    /// waypoints `(t_k, c_k)` (exact: smoothness and velocity terms), given its value `r0` at `x`.
+    pub fn add_waypoint_combination(&mut self, weight: f64, combination: &[(usize, f64)], r0: &[f64]) {
+        self.constant += weight * r0.iter().map(|v| v * v).sum::<f64>();
+        for &(ta, ca) in combination {
+            self.add_linear(2.0 * weight * ca, ta, r0.iter().copied());
+            for &(tb, cb) in combination.iter().filter(|(tb, _)| *tb >= ta) {
+                let block = self.hessian_block_mut(ta, tb);
+                for j in 0..block.nrows() {
+                    block[(j, j)] += 2.0 * weight * ca * cb;
+                }
+            }
+        }
+    }
+
+    /// Adds a hinge `weight * max(0, constant + a' delta)`.
+    pub fn add_hinge(&mut self, hinge: Hinge) {
+        self.hinges.push(hinge);
+    }
+
+    /// Adds a norm `weight * || constant + J delta ||`.
+    pub fn add_norm(&mut self, norm: Norm) {
+        self.norms.push(norm);
+    }
+
+    /// The model's value at step `delta`.
+    pub fn value_at(&self, delta: &[f64]) -> f64 {
+        let mut value = self.constant + self.gradient.iter().zip(delta).map(|(g, d)| g * d).sum::<f64>();
+        let dof = self.dof;
+        for t in 0..self.n_timesteps {
+            for k in 0..=BANDWIDTH.min(self.n_timesteps - 1 - t) {
+                let (da, db) = (&delta[t * dof..(t + 1) * dof], &delta[(t + k) * dof..(t + k + 1) * dof]);
+                let block = self.hessian_block(t, k);
+                let quadratic: f64 = (0..dof).map(|a| (0..dof).map(|b| da[a] * block[(a, b)] * db[b]).sum::<f64>()).sum();
+                // Off-diagonal blocks stand for both (t, t+k) and its transpose.
+                value += if k == 0 { 0.5 * quadratic } else { quadratic };
+            }
+        }
+        for h in &self.hinges {
+            value += h.weight * (h.constant + h.entries.iter().map(|&(i, a)| a * delta[i]).sum::<f64>()).max(0.0);
+        }
+        for n in &self.norms {
+            value += n.weight * (n.constant + n.entries.iter().fold(Vector3::zeros(), |acc, (i, c)| acc + c * delta[*i])).norm();
+        }
+        value
+    }
+
+    /// The model's gradient at `delta = 0` (a subgradient where a hinge or norm is not smooth):
+    /// the gradient of the costs it models.
+    pub fn gradient_at_zero(&self) -> Vec<f64> {
+        let mut gradient = self.gradient.clone();
+        for h in self.hinges.iter().filter(|h| h.constant > 0.0) {
+            for &(i, a) in &h.entries {
+                gradient[i] += h.weight * a;
+            }
+        }
+        for n in self.norms.iter().filter(|n| n.constant.norm() > 0.0) {
+            let unit = n.constant.normalize();
+            for (i, c) in &n.entries {
+                gradient[*i] += n.weight * unit.dot(c);
+            }
+        }
+        gradient
+    }
+}

@@ -1,0 +1,211 @@
+//! The CoMOTO problem and the nominal planner's problem, assembled from a robot, a scene and
+//! weights (spec: ALGORITHMS sections 4 and 6.1).
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+
+use crate::costs::{Collision, Distance, JointVelocity, Legibility, LegibilityMode, Nominal, PathLength, Smoothness, Visibility, VisibilityScale};
+use crate::geometry::Obstacle;
+use crate::human::HumanPrediction;
+use crate::problem::{Limits, Problem};
+use crate::sco::{ScoResult, ScoSettings, solve};
+use crate::trajectory::RobotPoints;
+use crate::{Error, Result, Robot};
+
+/// Weights of the CoMOTO objective; `None` leaves a term out.
+///
+/// The defaults are the CoMOTO authors' (distance 2000, visibility 1.5, legibility 2000,
+/// smoothness 300), except the nominal term: ours is the squared end-effector deviation, and 750
+/// gives it the pull of the authors' 100 x L1 at a 10 cm deviation (100 x 1.5 / (2 x 0.1)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    /// Inverse Mahalanobis distance to the predicted person.
+    pub distance: Option<f64>,
+    /// Angle from the person's gaze to the end effector.
+    pub visibility: Option<f64>,
+    /// One minus legibility.
+    pub legibility: Option<f64>,
+    /// Squared end-effector deviation from the nominal trajectory.
+    pub nominal: Option<f64>,
+    /// Squared joint accelerations.
+    pub smoothness: Option<f64>,
+    /// End-effector path length.
+    pub path_length: Option<f64>,
+    /// Squared joint velocities.
+    pub joint_velocity: Option<f64>,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self {
+            distance: Some(2000.0),
+            visibility: Some(1.5),
+            legibility: Some(2000.0),
+            nominal: Some(750.0),
+            smoothness: Some(300.0),
+            path_length: None,
+            joint_velocity: None,
+        }
+    }
+}
+
+/// How plans are made: the time grid, limits, term options and optimizer settings.
+#[derive(Debug, Clone)]
+pub struct PlannerSettings {
+    /// Waypoints, start and goal included.
+    pub n_timesteps: usize,
+    /// Time between waypoints (s).
+    pub dt_s: f64,
+    /// Limits in force; the robot description's position limits by default.
+    pub limits: Option<Limits>,
+    /// Robot points for the costs; [`RobotPoints::default_for`] by default.
+    pub points: Option<RobotPoints>,
+    /// Clearance kept from obstacles (m).
+    pub d_safe_m: f64,
+    /// Collision checks between consecutive waypoints.
+    pub collision_substeps: usize,
+    /// Added to squared Mahalanobis distances in the distance cost.
+    pub distance_epsilon: f64,
+    /// Form of the legibility term.
+    pub legibility: LegibilityMode,
+    /// Scaling of the visibility term.
+    pub visibility_scale: VisibilityScale,
+    /// The optimizer's settings.
+    pub sco: ScoSettings,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            n_timesteps: 20,
+            dt_s: 0.1,
+            limits: None,
+            points: None,
+            d_safe_m: 0.025,
+            collision_substeps: 3,
+            distance_epsilon: 1e-4,
+            legibility: LegibilityMode::Dragan,
+            visibility_scale: VisibilityScale::DiagonalNorm,
+            sco: ScoSettings::default(),
+        }
+    }
+}
+
+/// What the CoMOTO costs need besides the robot: the predicted person, what they look at, the
+/// goals an observer considers, and the nominal trajectory.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The prediction, one timestep per waypoint.
+    pub human: Arc<HumanPrediction>,
+    /// The object the person attends to (base frame).
+    pub target_object: Vector3<f64>,
+    /// End-effector goals an observer considers besides the true one (base frame).
+    pub candidate_goals: Vec<Vector3<f64>>,
+    /// The nominal joint trajectory (`n_timesteps x dof`).
+    pub nominal: Vec<f64>,
+}
+
+/// Plans for one robot with fixed settings.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    robot: Arc<Robot>,
+    settings: PlannerSettings,
+}
+
+impl Planner {
+    /// A planner; checks the settings.
+    pub fn new(robot: Arc<Robot>, settings: PlannerSettings) -> Result<Self> {
+        settings.sco.validate()?;
+        if !(settings.d_safe_m.is_finite() && settings.d_safe_m >= 0.0) {
+            return Err(Error::argument("d_safe", format!("must be finite and non-negative, got {}", settings.d_safe_m)));
+        }
+        if !(settings.distance_epsilon.is_finite() && settings.distance_epsilon > 0.0) {
+            return Err(Error::argument("distance_epsilon", format!("must be finite and positive, got {}", settings.distance_epsilon)));
+        }
+        let planner = Self { robot, settings };
+        planner.base_problem(vec![0.0; planner.robot.dof()], vec![0.0; planner.robot.dof()]).map(|_| ()).or_else(|e| match e {
+            // Start and goal are only known per plan.
+            Error::InvalidArgument { ref argument, .. } if argument == "start" || argument == "goal" => Ok(()),
+            e => Err(e),
+        })?;
+        Ok(planner)
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Arc<Robot> {
+        &self.robot
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &PlannerSettings {
+        &self.settings
+    }
+
+    fn base_problem(&self, start: Vec<f64>, goal: Vec<f64>) -> Result<Problem> {
+        let s = &self.settings;
+        let limits = s.limits.clone().unwrap_or_else(|| Limits::of(&self.robot));
+        let mut problem = Problem::new(self.robot.clone(), s.n_timesteps, s.dt_s, start, goal, limits)?;
+        if let Some(points) = &s.points {
+            problem.set_points(points.clone())?;
+        }
+        Ok(problem)
+    }
+
+    fn add_obstacles(&self, problem: &mut Problem, obstacles: &[Obstacle]) {
+        if !obstacles.is_empty() {
+            let s = &self.settings;
+            problem.add_constraint(Box::new(Collision::new(self.robot.clone(), obstacles.to_vec(), s.d_safe_m, s.collision_substeps)));
+        }
+    }
+
+    /// The nominal planner's problem: joint velocity (weight 1), obstacles as constraints.
+    pub fn nominal_problem(&self, start: Vec<f64>, goal: Vec<f64>, obstacles: &[Obstacle]) -> Result<Problem> {
+        let mut problem = self.base_problem(start, goal)?;
+        problem.add_cost(1.0, Box::new(JointVelocity))?;
+        self.add_obstacles(&mut problem, obstacles);
+        Ok(problem)
+    }
+
+    /// The CoMOTO problem: the weighted terms of `weights` on `scene`, obstacles as constraints.
+    pub fn comoto_problem(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle]) -> Result<Problem> {
+        let s = &self.settings;
+        let mut problem = self.base_problem(start, goal)?;
+        if scene.human.n_timesteps() != s.n_timesteps {
+            return Err(Error::argument("human", format!("has {} timesteps, the planner {}", scene.human.n_timesteps(), s.n_timesteps)));
+        }
+        if !scene.target_object.iter().all(|v| v.is_finite()) || scene.candidate_goals.iter().any(|g| !g.iter().all(|v| v.is_finite())) {
+            return Err(Error::argument("target_object", "target object and candidate goals must be finite"));
+        }
+        let nominal = problem.state(&scene.nominal).map_err(|e| match e {
+            Error::InvalidArgument { message, .. } => Error::argument("nominal", message),
+            e => e,
+        })?;
+        let (link, offset) = problem.points().end_effector;
+        let goal_ee = (self.robot.fk(problem.goal())?[link] * offset).coords;
+        let human = scene.human.clone();
+        let mut add = |weight: Option<f64>, cost: Box<dyn crate::costs::Cost>| weight.map_or(Ok(()), |w| problem.add_cost(w, cost));
+        add(weights.distance, Box::new(Distance::new(human.clone(), s.distance_epsilon)))?;
+        if weights.visibility.is_some() {
+            add(weights.visibility, Box::new(Visibility::new(&human, scene.target_object, s.visibility_scale)?))?;
+        }
+        add(weights.legibility, Box::new(Legibility::new(s.legibility, goal_ee, &scene.candidate_goals)))?;
+        add(weights.nominal, Box::new(Nominal::new(nominal.waypoints.iter().map(|w| w.ee).collect())))?;
+        add(weights.smoothness, Box::new(Smoothness))?;
+        add(weights.path_length, Box::new(PathLength))?;
+        add(weights.joint_velocity, Box::new(JointVelocity))?;
+        self.add_obstacles(&mut problem, obstacles);
+        Ok(problem)
+    }
+
+    /// Plans the nominal trajectory.
+    pub fn nominal(&self, start: Vec<f64>, goal: Vec<f64>, obstacles: &[Obstacle]) -> Result<ScoResult> {
+        solve(&self.nominal_problem(start, goal, obstacles)?, None, &self.settings.sco)
+    }
+
+    /// Plans with CoMOTO from the nominal trajectory.
+    pub fn plan(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle]) -> Result<ScoResult> {
+        let problem = self.comoto_problem(start, goal, scene, weights, obstacles)?;
+        solve(&problem, Some(&scene.nominal), &self.settings.sco)
+    }
+}

@@ -1,0 +1,261 @@
+//! TrajOpt's sequential convex optimization (Schulman et al. 2014) with the settings of its
+//! `OptimizeProblem`: an exact l1 merit with a growing penalty on constraint terms, a trust box
+//! that shrinks on a poor step and grows on a good one, each convex step solved by Clarabel.
+
+mod qp;
+
+use std::time::Instant;
+
+use crate::costs::ConvexModel;
+use crate::problem::Problem;
+use crate::trajectory::TrajectoryState;
+use crate::{Error, Result};
+use qp::{Qp, QpOutcome};
+
+/// Settings of the optimizer; the defaults are TrajOpt's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoSettings {
+    /// SQP iterations per penalty iteration.
+    pub max_iter: usize,
+    /// Penalty iterations (each multiplies the merit coefficient).
+    pub max_merit_coeff_increases: usize,
+    /// Initial half-width of the trust box (rad).
+    pub trust_box_size: f64,
+    /// Trust box factor after a rejected step.
+    pub trust_shrink_ratio: f64,
+    /// Trust box factor after an accepted step.
+    pub trust_expand_ratio: f64,
+    /// Converged when the trust box is smaller than this.
+    pub min_trust_box_size: f64,
+    /// Converged when the model promises less improvement than this...
+    pub min_approx_improve: f64,
+    /// ...or less than this fraction of the merit.
+    pub min_approx_improve_frac: f64,
+    /// A step is accepted when the true improvement is at least this fraction of the model's.
+    pub improve_ratio_threshold: f64,
+    /// Initial penalty coefficient of constraint terms.
+    pub initial_merit_error_coeff: f64,
+    /// Factor of the penalty coefficient between penalty iterations.
+    pub merit_coeff_increase_ratio: f64,
+    /// Constraint terms below this count as satisfied.
+    pub constraint_tolerance: f64,
+    /// Interior-point iterations allowed to Clarabel per subproblem.
+    pub qp_max_iter: u32,
+}
+
+impl Default for ScoSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 40,
+            max_merit_coeff_increases: 5,
+            trust_box_size: 0.1,
+            trust_shrink_ratio: 0.1,
+            trust_expand_ratio: 1.5,
+            min_trust_box_size: 1e-4,
+            min_approx_improve: 1e-4,
+            min_approx_improve_frac: 1e-3,
+            improve_ratio_threshold: 0.2,
+            initial_merit_error_coeff: 20.0,
+            merit_coeff_increase_ratio: 10.0,
+            constraint_tolerance: 1e-4,
+            qp_max_iter: 100,
+        }
+    }
+}
+
+impl ScoSettings {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        let positive = [
+            ("trust_box_size", self.trust_box_size),
+            ("min_trust_box_size", self.min_trust_box_size),
+            ("initial_merit_error_coeff", self.initial_merit_error_coeff),
+            ("constraint_tolerance", self.constraint_tolerance),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::argument(name, format!("must be finite and positive, got {v}")));
+            }
+        }
+        let checks = [
+            ("trust_shrink_ratio", self.trust_shrink_ratio > 0.0 && self.trust_shrink_ratio < 1.0),
+            ("trust_expand_ratio", self.trust_expand_ratio >= 1.0),
+            ("merit_coeff_increase_ratio", self.merit_coeff_increase_ratio > 1.0),
+            ("improve_ratio_threshold", self.improve_ratio_threshold > 0.0 && self.improve_ratio_threshold < 1.0),
+            ("min_approx_improve", self.min_approx_improve >= 0.0),
+            ("min_approx_improve_frac", self.min_approx_improve_frac >= 0.0),
+            ("max_iter", self.max_iter > 0),
+            ("qp_max_iter", self.qp_max_iter > 0),
+        ];
+        match checks.iter().find(|(_, ok)| !ok) {
+            Some((name, _)) => Err(Error::argument(*name, "out of range")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScoStatus {
+    /// The model promises no further improvement and every constraint holds.
+    Converged,
+    /// `max_iter` SQP iterations without convergence.
+    IterationLimit,
+    /// Converged, but a constraint term is still above tolerance after every penalty increase.
+    ConstraintsViolated,
+    /// Clarabel could not solve a subproblem; the best trajectory so far is returned.
+    QpFailed(String),
+}
+
+impl ScoStatus {
+    /// Converged with every constraint satisfied.
+    pub fn is_success(&self) -> bool {
+        *self == ScoStatus::Converged
+    }
+}
+
+/// Wall-clock times of a solve (s).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// The whole solve.
+    pub total_s: f64,
+    /// Building the convex models.
+    pub convexify_s: f64,
+    /// Clarabel.
+    pub qp_s: f64,
+    /// Evaluating candidate trajectories.
+    pub evaluate_s: f64,
+}
+
+/// The outcome of a solve.
+#[derive(Debug, Clone)]
+pub struct ScoResult {
+    /// The trajectory, `n_timesteps x dof` row-major.
+    pub trajectory: Vec<f64>,
+    /// How the solve ended.
+    pub status: ScoStatus,
+    /// Accepted steps plus the final, converged one.
+    pub iterations: usize,
+    /// Convex subproblems solved.
+    pub qp_solves: usize,
+    /// Unweighted value of every cost and constraint term at the result.
+    pub costs: Vec<(&'static str, f64)>,
+    /// Weighted objective (without constraint terms) at the result.
+    pub objective: f64,
+    /// Sum of the constraint terms at the result.
+    pub constraint_violation: f64,
+    /// Times.
+    pub timings: Timings,
+}
+
+/// `(weighted costs, constraint violation)` of a trajectory.
+fn merit_parts(problem: &Problem, state: &TrajectoryState) -> (f64, f64) {
+    let costs = problem.costs().iter().map(|c| c.weight * c.cost.value(state)).sum();
+    let violation = problem.constraints().iter().map(|c| c.value(state)).sum();
+    (costs, violation)
+}
+
+/// Optimizes `problem` from `initial` (by default the joint-space straight line from start to goal).
+pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings) -> Result<ScoResult> {
+    settings.validate()?;
+    let started = Instant::now();
+    let mut timings = Timings::default();
+    let mut x = initial.map(<[f64]>::to_vec).unwrap_or_else(|| problem.straight_line());
+    let dof = problem.robot().dof();
+    let n = problem.n_timesteps();
+    let mut state = problem.state(&x).map_err(|e| match e {
+        Error::InvalidArgument { message, .. } => Error::argument("initial", message),
+        e => e,
+    })?;
+    // The start and goal are fixed; the initial trajectory must agree with them.
+    x[..dof].copy_from_slice(problem.start());
+    x[(n - 1) * dof..].copy_from_slice(problem.goal());
+    state.update(problem.robot(), problem.points(), &x);
+    let mut candidate = state.clone();
+    let mut model = ConvexModel::new(dof, n);
+    let mut qp = Qp::new(problem, settings.qp_max_iter);
+
+    let mut trust = settings.trust_box_size;
+    let mut mu = settings.initial_merit_error_coeff;
+    let (mut iterations, mut qp_solves) = (0, 0);
+    let mut status = ScoStatus::ConstraintsViolated;
+    let (mut costs, mut violation) = merit_parts(problem, &state);
+
+    'penalty: for _ in 0..settings.max_merit_coeff_increases {
+        let mut converged = false;
+        for _ in 0..settings.max_iter {
+            let merit = costs + mu * violation;
+            let clock = Instant::now();
+            model.clear();
+            for c in problem.costs() {
+                c.cost.convexify(&state, c.weight, &mut model);
+            }
+            for c in problem.constraints() {
+                c.convexify(&state, mu, &mut model);
+            }
+            timings.convexify_s += clock.elapsed().as_secs_f64();
+            iterations += 1;
+            loop {
+                let clock = Instant::now();
+                let outcome = qp.solve(problem, &model, &x, trust);
+                timings.qp_s += clock.elapsed().as_secs_f64();
+                qp_solves += 1;
+                let step = match outcome {
+                    QpOutcome::Step(step) => step,
+                    QpOutcome::Failed(s) => {
+                        status = ScoStatus::QpFailed(format!("{s:?}"));
+                        break 'penalty;
+                    }
+                };
+                let model_improve = merit - model.value_at(&step);
+                if model_improve < settings.min_approx_improve || model_improve / merit.abs().max(1e-300) < settings.min_approx_improve_frac {
+                    converged = true;
+                    break;
+                }
+                let clock = Instant::now();
+                let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
+                candidate.update(problem.robot(), problem.points(), &next);
+                let (next_costs, next_violation) = merit_parts(problem, &candidate);
+                timings.evaluate_s += clock.elapsed().as_secs_f64();
+                let exact_improve = merit - (next_costs + mu * next_violation);
+                if exact_improve < 0.0 || exact_improve / model_improve < settings.improve_ratio_threshold {
+                    trust *= settings.trust_shrink_ratio;
+                    if trust < settings.min_trust_box_size {
+                        converged = true;
+                        break;
+                    }
+                } else {
+                    x = next;
+                    std::mem::swap(&mut state, &mut candidate);
+                    (costs, violation) = (next_costs, next_violation);
+                    trust *= settings.trust_expand_ratio;
+                    break;
+                }
+            }
+            if converged {
+                break;
+            }
+        }
+        if !converged {
+            status = ScoStatus::IterationLimit;
+            break;
+        }
+        if violation < settings.constraint_tolerance {
+            status = ScoStatus::Converged;
+            break;
+        }
+        mu *= settings.merit_coeff_increase_ratio;
+        trust = trust.max(settings.min_trust_box_size / settings.trust_shrink_ratio * 1.5);
+    }
+    timings.total_s = started.elapsed().as_secs_f64();
+    Ok(ScoResult {
+        costs: problem.term_values(&state),
+        trajectory: x,
+        status,
+        iterations,
+        qp_solves,
+        objective: costs,
+        constraint_violation: violation,
+        timings,
+    })
+}
