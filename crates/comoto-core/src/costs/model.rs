@@ -2,8 +2,10 @@
 //! `constant + g' delta + 1/2 delta' H delta + sum_k w_k max(0, c_k + a_k' delta)
 //!  + sum_k w_k || c_k + J_k delta ||`.
 //!
-//! `H` is block-banded in time: block `(t, t + k)` for `k <= BANDWIDTH` (waypoint `t` couples only
-//! to its near neighbours). Steps are indexed like `x`: `t * dof + j`.
+//! `H` is block-banded in time: a dense block per waypoint, and between waypoints `t` and `t + k`
+//! (`0 < k <= BANDWIDTH`) a diagonal block, joint to joint, as finite-difference stencils couple
+//! them. Keeping the coupling diagonal keeps the QP's factorization sparse. Steps are indexed like
+//! `x`: `t * dof + j`.
 
 use nalgebra::{DMatrix, Matrix3xX, Vector3};
 
@@ -41,7 +43,10 @@ pub struct ConvexModel {
     pub constant: f64,
     /// `g`.
     pub gradient: Vec<f64>,
+    /// The dense block of each waypoint.
     hessian: Vec<DMatrix<f64>>,
+    /// The diagonal of block `(t, t + k)` at `t * BANDWIDTH + k - 1`.
+    coupling: Vec<Vec<f64>>,
     /// The hinge terms.
     pub hinges: Vec<Hinge>,
     /// The norm terms.
@@ -56,7 +61,8 @@ impl ConvexModel {
             n_timesteps,
             constant: 0.0,
             gradient: vec![0.0; dof * n_timesteps],
-            hessian: vec![DMatrix::zeros(dof, dof); n_timesteps * (BANDWIDTH + 1)],
+            hessian: vec![DMatrix::zeros(dof, dof); n_timesteps],
+            coupling: vec![vec![0.0; dof]; n_timesteps * BANDWIDTH],
             hinges: Vec::new(),
             norms: Vec::new(),
         }
@@ -67,6 +73,7 @@ impl ConvexModel {
         self.constant = 0.0;
         self.gradient.fill(0.0);
         self.hessian.iter_mut().for_each(|h| h.fill(0.0));
+        self.coupling.iter_mut().for_each(|c| c.fill(0.0));
         self.hinges.clear();
         self.norms.clear();
     }
@@ -81,14 +88,14 @@ impl ConvexModel {
         self.n_timesteps
     }
 
-    /// Block `(t, t + k)` of `H`.
-    pub fn hessian_block(&self, t: usize, k: usize) -> &DMatrix<f64> {
-        &self.hessian[t * (BANDWIDTH + 1) + k]
+    /// The dense diagonal block `(t, t)` of `H`.
+    pub fn hessian_block(&self, t: usize) -> &DMatrix<f64> {
+        &self.hessian[t]
     }
 
-    fn hessian_block_mut(&mut self, ta: usize, tb: usize) -> &mut DMatrix<f64> {
-        debug_assert!(ta <= tb && tb - ta <= BANDWIDTH, "blocks ({ta}, {tb}) are outside the band");
-        &mut self.hessian[ta * (BANDWIDTH + 1) + (tb - ta)]
+    /// The diagonal of block `(t, t + k)` of `H`, `0 < k <= BANDWIDTH`.
+    pub fn coupling(&self, t: usize, k: usize) -> &[f64] {
+        &self.coupling[t * BANDWIDTH + k - 1]
     }
 
     /// Adds `weight * g' delta_t`.
@@ -102,7 +109,7 @@ impl ConvexModel {
     pub fn add_residual(&mut self, weight: f64, t: usize, r0: f64, g: &[f64]) {
         self.constant += weight * r0 * r0;
         self.add_linear(2.0 * weight * r0, t, g.iter().copied());
-        let block = self.hessian_block_mut(t, t);
+        let block = &mut self.hessian[t];
         for a in 0..g.len() {
             for b in 0..g.len() {
                 block[(a, b)] += 2.0 * weight * g[a] * g[b];
@@ -115,7 +122,7 @@ impl ConvexModel {
         self.constant += weight * r0.norm_squared();
         self.add_linear(2.0 * weight, t, (jacobian.transpose() * r0).iter().copied());
         let jtj = jacobian.transpose() * jacobian;
-        *self.hessian_block_mut(t, t) += jtj * (2.0 * weight);
+        self.hessian[t] += jtj * (2.0 * weight);
     }
 
     /// Adds `weight * || sum_k c_k q_{t_k} ||^2` over every joint for the linear combination of
@@ -125,9 +132,13 @@ impl ConvexModel {
         for &(ta, ca) in combination {
             self.add_linear(2.0 * weight * ca, ta, r0.iter().copied());
             for &(tb, cb) in combination.iter().filter(|(tb, _)| *tb >= ta) {
-                let block = self.hessian_block_mut(ta, tb);
-                for j in 0..block.nrows() {
-                    block[(j, j)] += 2.0 * weight * ca * cb;
+                assert!(tb - ta <= BANDWIDTH, "waypoints {ta} and {tb} are further apart than the band");
+                for j in 0..self.dof {
+                    if tb == ta {
+                        self.hessian[ta][(j, j)] += 2.0 * weight * ca * cb;
+                    } else {
+                        self.coupling[ta * BANDWIDTH + tb - ta - 1][j] += 2.0 * weight * ca * cb;
+                    }
                 }
             }
         }
@@ -148,12 +159,13 @@ impl ConvexModel {
         let mut value = self.constant + self.gradient.iter().zip(delta).map(|(g, d)| g * d).sum::<f64>();
         let dof = self.dof;
         for t in 0..self.n_timesteps {
-            for k in 0..=BANDWIDTH.min(self.n_timesteps - 1 - t) {
-                let (da, db) = (&delta[t * dof..(t + 1) * dof], &delta[(t + k) * dof..(t + k + 1) * dof]);
-                let block = self.hessian_block(t, k);
-                let quadratic: f64 = (0..dof).map(|a| (0..dof).map(|b| da[a] * block[(a, b)] * db[b]).sum::<f64>()).sum();
-                // Off-diagonal blocks stand for both (t, t+k) and its transpose.
-                value += if k == 0 { 0.5 * quadratic } else { quadratic };
+            let da = &delta[t * dof..(t + 1) * dof];
+            let block = &self.hessian[t];
+            value += 0.5 * (0..dof).map(|a| (0..dof).map(|b| da[a] * block[(a, b)] * da[b]).sum::<f64>()).sum::<f64>();
+            // Each coupling block stands for both (t, t+k) and its transpose.
+            for k in 1..=BANDWIDTH.min(self.n_timesteps - 1 - t) {
+                let db = &delta[(t + k) * dof..(t + k + 1) * dof];
+                value += self.coupling(t, k).iter().enumerate().map(|(j, c)| da[j] * c * db[j]).sum::<f64>();
             }
         }
         for h in &self.hinges {

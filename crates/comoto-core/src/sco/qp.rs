@@ -102,6 +102,9 @@ impl Qp {
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
             .max_iter(max_iter)
+            .tol_gap_abs(1e-7)
+            .tol_gap_rel(1e-7)
+            .tol_feas(1e-7)
             .build()
             .expect("valid Clarabel settings");
         Self {
@@ -177,14 +180,15 @@ impl Qp {
 
         // Objective: the banded Hessian's upper triangle over free waypoints, every entry kept.
         for t in 1..n - 1 {
-            for k in 0..=BANDWIDTH.min(n - 2 - t) {
-                let block = model.hessian_block(t, k);
-                for r in 0..dof {
-                    for c in 0..dof {
-                        if k > 0 || r <= c {
-                            self.p.push((t - 1) * dof + r, (t + k - 1) * dof + c, block[(r, c)]);
-                        }
-                    }
+            let block = model.hessian_block(t);
+            for c in 0..dof {
+                for r in 0..=c {
+                    self.p.push((t - 1) * dof + r, (t - 1) * dof + c, block[(r, c)]);
+                }
+            }
+            for k in 1..=BANDWIDTH.min(n - 2 - t) {
+                for (j, value) in model.coupling(t, k).iter().enumerate() {
+                    self.p.push((t - 1) * dof + j, (t + k - 1) * dof + j, *value);
                 }
             }
         }

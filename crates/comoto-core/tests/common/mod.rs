@@ -41,3 +41,42 @@ pub fn assert_close(a: f64, b: f64, rel: f64, what: &str) {
     let scale = 1f64.max(a.abs()).max(b.abs());
     assert!((a - b).abs() <= rel * scale, "{what}: {a} vs {b} (diff {:e})", (a - b).abs());
 }
+
+/// The CoMOTO paper's start and far goal of the iiwa (spec 8.1), and the limits its runs used
+/// (the start breaks the description's limits on joints a4 and a6).
+pub const Q_START: [f64; 7] = [-0.72404, -0.34790, 2.83039, -2.54033, 1.33296, 2.75962, 0.85058];
+pub const Q_FAR: [f64; 7] = [-0.39022, 1.75010, 0.84033, -0.22925, 2.85069, -1.41703, -0.35669];
+
+pub fn paper_limits() -> comoto_core::Limits {
+    let tau = std::f64::consts::TAU;
+    comoto_core::Limits { lower: vec![-tau; 7], upper: vec![tau; 7], velocity: None }
+}
+
+/// A person reaching across the robot's path, in the robot's base frame: the right palm moves
+/// from beside the table to (0.49, 0.26, 0.13) in the first second and stays; the rest of the
+/// body follows the CoMOTO skeleton's offsets. Covariances grow with time.
+pub fn reaching_person(n_timesteps: usize) -> comoto_core::HumanPrediction {
+    use nalgebra::{Matrix3, Vector3};
+    let shoulder = Vector3::new(0.83, 0.90, 0.77);
+    let (palm_from, palm_to) = (Vector3::new(0.66, 0.78, 0.18), Vector3::new(0.49, 0.26, 0.13));
+    let (mut means, mut covariances) = (Vec::new(), Vec::new());
+    for t in 0..n_timesteps {
+        let s = ((t as f64 * 0.1) / 1.0).min(1.0);
+        let s = s * s * (3.0 - 2.0 * s);
+        let palm = palm_from + (palm_to - palm_from) * s;
+        let wrist = palm + (shoulder - palm) * 0.1;
+        let elbow = shoulder + (palm - shoulder) * 0.5 + Vector3::new(0.0, 0.0, -0.1);
+        let neck = shoulder + Vector3::new(0.2, 0.0, 0.0);
+        let left_shoulder = neck + Vector3::new(0.2, 0.0, 0.0);
+        let left_elbow = left_shoulder + Vector3::new(0.0, 0.0, -0.3);
+        let left_wrist = left_elbow + Vector3::new(0.0, 0.0, -0.3);
+        means.extend([
+            shoulder, elbow, wrist, palm, neck, neck + Vector3::new(0.0, 0.0, 0.15), neck + Vector3::new(0.0, 0.0, -0.6),
+            left_shoulder, left_elbow, left_wrist, left_wrist + Vector3::new(0.0, 0.0, -0.1),
+        ]);
+        let variance = 1.5e-3 * (1.0 + 2.0 * t as f64 / n_timesteps as f64);
+        covariances.extend(std::iter::repeat_n(Matrix3::from_diagonal(&Vector3::new(variance, variance * 1.2, variance * 0.8)), 11));
+    }
+    let names = comoto_core::human::SKELETON_JOINTS.iter().map(|s| s.to_string()).collect();
+    comoto_core::HumanPrediction::new(n_timesteps, names, means, covariances).unwrap()
+}
