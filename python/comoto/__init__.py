@@ -7,12 +7,19 @@ geometry and optimizer live in a Rust core (:mod:`comoto._core`); this package i
 from ._core import __version__
 from .errors import ComotoError, GeometryError, InputError, MeshError, UnknownLinkError, URDFError
 from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
+from .planner import PlanResult, Planner, Weights
+from .prediction import SKELETON_JOINTS, HumanPrediction
 from .robot import Robot, SignedDistance
 
 __all__ = [
     "__version__",
     "Robot",
     "SignedDistance",
+    "Planner",
+    "PlanResult",
+    "Weights",
+    "HumanPrediction",
+    "SKELETON_JOINTS",
     "Obstacle",
     "Box",
     "Sphere",

@@ -3,6 +3,7 @@
 
 mod convert;
 mod geometry;
+mod planner;
 mod robot;
 
 use pyo3::prelude::*;
@@ -13,5 +14,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("IIWA14_URDF", comoto_core::IIWA14_URDF)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<geometry::PyObstacle>()?;
+    m.add_class::<planner::PyHumanPrediction>()?;
+    m.add_class::<planner::PyPlanner>()?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use comoto_core::{PackageMap, Robot, UrdfOptions};
 use nalgebra::Point3;
@@ -15,7 +16,7 @@ use crate::geometry::{PyObstacle, vector};
 /// A robot arm read from URDF (built by `comoto.Robot`).
 #[pyclass(frozen, name = "Robot", module = "comoto._core")]
 pub struct PyRobot {
-    inner: Robot,
+    pub inner: Arc<Robot>,
 }
 
 #[pymethods]
@@ -45,12 +46,12 @@ impl PyRobot {
             }
             Ok((0..v.nrows()).map(|i| Point3::new(v[[i, 0]], v[[i, 1]], v[[i, 2]])).collect())
         };
-        Ok(Self { inner: Robot::from_urdf_str(text, &options, &mut loader).map_err(py_err)? })
+        Ok(Self { inner: Arc::new(Robot::from_urdf_str(text, &options, &mut loader).map_err(py_err)?) })
     }
 
     #[staticmethod]
     fn iiwa14() -> Self {
-        Self { inner: Robot::iiwa14() }
+        Self { inner: Arc::new(Robot::iiwa14()) }
     }
 
     #[getter]

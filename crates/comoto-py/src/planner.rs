@@ -1,0 +1,219 @@
+//! The planner: predicted people, planning and cost evaluation, the GIL released while solving.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use comoto_core::costs::{LegibilityMode, VisibilityScale};
+use comoto_core::human::HumanPrediction;
+use comoto_core::{Error, Limits, Obstacle, Planner, PlannerSettings, Scene, ScoResult, ScoSettings, Weights};
+use nalgebra::{Matrix3, Vector3};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::py_err;
+use crate::geometry::{PyObstacle, vector};
+use crate::robot::PyRobot;
+
+/// A validated prediction (built by `comoto.HumanPrediction`).
+#[pyclass(frozen, name = "HumanPrediction", module = "comoto._core")]
+pub struct PyHumanPrediction {
+    inner: Arc<HumanPrediction>,
+}
+
+#[pymethods]
+impl PyHumanPrediction {
+    /// `means` (T, J, 3) and `covariances` (T, J, 3, 3), C-contiguous.
+    #[new]
+    fn new(means: PyReadonlyArrayDyn<'_, f64>, covariances: PyReadonlyArrayDyn<'_, f64>, joint_names: Vec<String>) -> PyResult<Self> {
+        let (m, c) = (means.as_array(), covariances.as_array());
+        let invalid = |message: String| py_err(Error::InvalidArgument { argument: "human".into(), message });
+        let j = joint_names.len();
+        if m.ndim() != 3 || m.shape()[1] != j || m.shape()[2] != 3 || c.shape() != [m.shape()[0], j, 3, 3] {
+            return Err(invalid(format!("means {:?} and covariances {:?} do not match {j} joints", m.shape(), c.shape())));
+        }
+        let t = m.shape()[0];
+        let means = (0..t * j).map(|k| Vector3::from_fn(|r, _| m[[k / j, k % j, r]])).collect();
+        let covariances = (0..t * j).map(|k| Matrix3::from_fn(|r, s| c[[k / j, k % j, r, s]])).collect();
+        Ok(Self { inner: Arc::new(HumanPrediction::new(t, joint_names, means, covariances).map_err(py_err)?) })
+    }
+}
+
+fn points3(a: PyReadonlyArray2<'_, f64>) -> Vec<Vector3<f64>> {
+    let a = a.as_array();
+    (0..a.nrows()).map(|i| Vector3::new(a[[i, 0]], a[[i, 1]], a[[i, 2]])).collect()
+}
+
+fn obstacles(list: Vec<PyRef<'_, PyObstacle>>) -> Vec<Obstacle> {
+    list.iter().map(|o| o.inner.clone()).collect()
+}
+
+fn weights(d: &HashMap<String, Option<f64>>) -> PyResult<Weights> {
+    let mut w = Weights { distance: None, visibility: None, legibility: None, nominal: None, smoothness: None, path_length: None, joint_velocity: None };
+    for (name, value) in d {
+        let slot = match name.as_str() {
+            "distance" => &mut w.distance,
+            "visibility" => &mut w.visibility,
+            "legibility" => &mut w.legibility,
+            "nominal" => &mut w.nominal,
+            "smoothness" => &mut w.smoothness,
+            "path_length" => &mut w.path_length,
+            "joint_velocity" => &mut w.joint_velocity,
+            other => return Err(py_err(Error::InvalidArgument { argument: "weights".into(), message: format!("unknown term '{other}'") })),
+        };
+        *slot = *value;
+    }
+    Ok(w)
+}
+
+fn result_dict<'py>(py: Python<'py>, result: ScoResult, dof: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = result.trajectory.len() / dof;
+    d.set_item("trajectory", Array2::from_shape_vec((n, dof), result.trajectory).expect("n x dof").into_pyarray(py))?;
+    d.set_item("status", format!("{:?}", result.status))?;
+    d.set_item("success", result.status.is_success())?;
+    d.set_item("iterations", result.iterations)?;
+    d.set_item("qp_solves", result.qp_solves)?;
+    d.set_item("costs", result.costs.into_iter().collect::<HashMap<_, _>>())?;
+    d.set_item("objective", result.objective)?;
+    d.set_item("constraint_violation", result.constraint_violation)?;
+    let t = result.timings;
+    d.set_item("timings", HashMap::from([("total", t.total_s), ("convexify", t.convexify_s), ("qp", t.qp_s), ("evaluate", t.evaluate_s)]))?;
+    Ok(d)
+}
+
+/// Plans for one robot (built by `comoto.Planner`).
+#[pyclass(frozen, name = "Planner", module = "comoto._core")]
+pub struct PyPlanner {
+    inner: Planner,
+}
+
+/// Everything a CoMOTO problem needs besides start and goal, copied out of Python.
+struct SceneArgs {
+    scene: Scene,
+    weights: Weights,
+    obstacles: Vec<Obstacle>,
+}
+
+impl SceneArgs {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        human: &PyHumanPrediction,
+        nominal: PyReadonlyArray2<'_, f64>,
+        target_object: [f64; 3],
+        candidate_goals: PyReadonlyArray2<'_, f64>,
+        weights_: HashMap<String, Option<f64>>,
+        obstacles_: Vec<PyRef<'_, PyObstacle>>,
+    ) -> PyResult<Self> {
+        let scene = Scene {
+            human: human.inner.clone(),
+            target_object: Vector3::from(target_object),
+            candidate_goals: points3(candidate_goals),
+            nominal: nominal.as_array().iter().copied().collect(),
+        };
+        Ok(Self { scene, weights: weights(&weights_)?, obstacles: obstacles(obstacles_) })
+    }
+}
+
+#[pymethods]
+impl PyPlanner {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (robot, timesteps, dt, lower, upper, velocity, d_safe, collision_substeps, legibility, visibility_scale, sco))]
+    fn new(
+        robot: &PyRobot,
+        timesteps: usize,
+        dt: f64,
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+        velocity: Option<Vec<f64>>,
+        d_safe: f64,
+        collision_substeps: usize,
+        legibility: &str,
+        visibility_scale: &str,
+        sco: HashMap<String, f64>,
+    ) -> PyResult<Self> {
+        let bad = |argument: &str, message: String| py_err(Error::InvalidArgument { argument: argument.into(), message });
+        let legibility = match legibility {
+            "dragan" => LegibilityMode::Dragan,
+            "comoto_code" => LegibilityMode::ComotoCode,
+            other => return Err(bad("legibility", format!("expected 'dragan' or 'comoto_code', got '{other}'"))),
+        };
+        let visibility_scale = match visibility_scale {
+            "diag_norm" => VisibilityScale::DiagonalNorm,
+            "none" => VisibilityScale::None,
+            other => return Err(bad("visibility_scale", format!("expected 'diag_norm' or 'none', got '{other}'"))),
+        };
+        let mut settings = ScoSettings::default();
+        for (name, value) in sco {
+            match name.as_str() {
+                "max_iter" => settings.max_iter = value as usize,
+                "trust_box_size" => settings.trust_box_size = value,
+                "min_approx_improve" => settings.min_approx_improve = value,
+                "min_approx_improve_frac" => settings.min_approx_improve_frac = value,
+                "constraint_tolerance" => settings.constraint_tolerance = value,
+                other => return Err(bad("sco", format!("unknown setting '{other}'"))),
+            }
+        }
+        let settings = PlannerSettings {
+            n_timesteps: timesteps,
+            dt_s: dt,
+            limits: Some(Limits { lower, upper, velocity }),
+            d_safe_m: d_safe,
+            collision_substeps,
+            legibility,
+            visibility_scale,
+            sco: settings,
+            ..Default::default()
+        };
+        Ok(Self { inner: Planner::new(robot.inner.clone(), settings).map_err(py_err)? })
+    }
+
+    fn nominal<'py>(&self, py: Python<'py>, start: PyReadonlyArray1<'py, f64>, goal: PyReadonlyArray1<'py, f64>, obstacles_: Vec<PyRef<'py, PyObstacle>>) -> PyResult<Bound<'py, PyDict>> {
+        let (start, goal, obstacles) = (vector(start), vector(goal), obstacles(obstacles_));
+        let result = py.detach(|| self.inner.nominal(start, goal, &obstacles)).map_err(py_err)?;
+        result_dict(py, result, self.inner.robot().dof())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        start: PyReadonlyArray1<'py, f64>,
+        goal: PyReadonlyArray1<'py, f64>,
+        human: &PyHumanPrediction,
+        nominal: PyReadonlyArray2<'py, f64>,
+        target_object: [f64; 3],
+        candidate_goals: PyReadonlyArray2<'py, f64>,
+        weights: HashMap<String, Option<f64>>,
+        obstacles: Vec<PyRef<'py, PyObstacle>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
+        let (start, goal) = (vector(start), vector(goal));
+        let result = py.detach(|| self.inner.plan(start, goal, &args.scene, &args.weights, &args.obstacles)).map_err(py_err)?;
+        result_dict(py, result, self.inner.robot().dof())
+    }
+
+    /// The unweighted value of every term of `weights` on a trajectory.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &self,
+        trajectory: PyReadonlyArray2<'_, f64>,
+        human: &PyHumanPrediction,
+        nominal: PyReadonlyArray2<'_, f64>,
+        target_object: [f64; 3],
+        candidate_goals: PyReadonlyArray2<'_, f64>,
+        weights: HashMap<String, Option<f64>>,
+        obstacles: Vec<PyRef<'_, PyObstacle>>,
+    ) -> PyResult<HashMap<&'static str, f64>> {
+        let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
+        let x: Vec<f64> = trajectory.as_array().iter().copied().collect();
+        let dof = self.inner.robot().dof();
+        let n = x.len() / dof.max(1);
+        let (start, goal) = (x[..dof].to_vec(), x[(n - 1) * dof..].to_vec());
+        let problem = self.inner.comoto_problem(start, goal, &args.scene, &args.weights, &args.obstacles).map_err(py_err)?;
+        let state = problem.state(&x).map_err(py_err)?;
+        Ok(problem.term_values(&state).into_iter().collect())
+    }
+}

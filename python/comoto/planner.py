@@ -1,0 +1,191 @@
+"""Planning: the nominal trajectory and the CoMOTO adaptation around a predicted person."""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from ._validation import as_float_array
+from .errors import InputError
+from .prediction import HumanPrediction
+from .geometry import Obstacle
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights of the CoMOTO objective; ``None`` leaves a term out.
+
+    The defaults are the CoMOTO authors' (distance 2000, visibility 1.5, legibility 2000,
+    smoothness 300), except ``nominal``: comoto's nominal term is the squared end-effector
+    deviation, and 750 gives it the pull of the authors' 100 x L1 at a 10 cm deviation.
+    """
+
+    distance: float | None = 2000.0
+    visibility: float | None = 1.5
+    legibility: float | None = 2000.0
+    nominal: float | None = 750.0
+    smoothness: float | None = 300.0
+    path_length: float | None = None
+    joint_velocity: float | None = None
+
+    def __post_init__(self):
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"weights.{field.name}: must be a finite positive number or None, got {value!r}")
+
+    def as_dict(self):
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of a plan."""
+
+    trajectory: np.ndarray
+    """Joint trajectory, ``(timesteps, dof)``; row 0 is the start, the last row the goal."""
+    times: np.ndarray
+    """Time of each waypoint from the start (s)."""
+    status: str
+    """``"Converged"``, ``"IterationLimit"``, ``"ConstraintsViolated"`` or ``"QpFailed(...)"``."""
+    success: bool
+    iterations: int
+    qp_solves: int
+    costs: dict
+    """Unweighted value of every cost term (and ``"collision"`` when there are obstacles)."""
+    objective: float
+    """Weighted objective."""
+    constraint_violation: float
+    solve_time: float
+    """Wall-clock seconds of the optimization."""
+    timings: dict
+
+
+class Planner:
+    """Plans joint trajectories of ``timesteps`` waypoints ``dt`` seconds apart for ``robot``.
+
+    Parameters
+    ----------
+    robot : Robot
+    timesteps : int
+        Waypoints, start and goal included (at least 3).
+    dt : float
+        Seconds between waypoints; a prediction given to :meth:`plan` must use the same step.
+    weights : Weights, optional
+        Default weights of :meth:`plan`.
+    joint_limits : (lower, upper), optional
+        Position limits in force; the robot description's by default.
+    velocity_limits : None, "urdf" or array
+        Joint velocity limits in force: none (default), the description's, or these.
+    d_safe : float
+        Clearance kept from obstacles (m).
+    collision_substeps : int
+        Collision checks between consecutive waypoints.
+    legibility : {"dragan", "comoto_code"}
+        Dragan's normalized legibility over the candidate goals, or the CoMOTO authors' form.
+    visibility_scale : {"diag_norm", "none"}
+        Divide the gaze angle by the norm of the head's variances (as the authors), or not.
+    max_iter, trust_box_size : optional optimizer settings (TrajOpt's defaults otherwise).
+    """
+
+    def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits=None, d_safe=0.025,
+                 collision_substeps=3, legibility="dragan", visibility_scale="diag_norm", max_iter=None, trust_box_size=None):
+        if not isinstance(timesteps, (int, np.integer)) or isinstance(timesteps, bool):
+            raise InputError(f"timesteps: expected an integer, got {timesteps!r}")
+        if joint_limits is None:
+            lower, upper = robot.lower_limits, robot.upper_limits
+        else:
+            lower, upper = (as_float_array(v, name, shape=(robot.dof,)) for v, name in zip(joint_limits, ("lower_limits", "upper_limits")))
+        if velocity_limits is None:
+            velocity = None
+        elif isinstance(velocity_limits, str):
+            if velocity_limits != "urdf":
+                raise InputError(f"velocity_limits: expected None, 'urdf' or an array, got {velocity_limits!r}")
+            velocity = robot.velocity_limits.tolist()
+        else:
+            velocity = as_float_array(velocity_limits, "velocity_limits", shape=(robot.dof,)).tolist()
+        if weights is not None and not isinstance(weights, Weights):
+            raise InputError(f"weights: expected comoto.Weights, got {type(weights).__name__}")
+        sco = {k: float(v) for k, v in (("max_iter", max_iter), ("trust_box_size", trust_box_size)) if v is not None}
+        self.robot = robot
+        self.timesteps = int(timesteps)
+        self.dt = float(dt)
+        self.weights = weights or Weights()
+        self._core = _core.Planner(robot._core, self.timesteps, self.dt, list(map(float, lower)), list(map(float, upper)), velocity,
+                                   float(d_safe), int(collision_substeps), legibility, visibility_scale, sco)
+
+    @property
+    def times(self):
+        """Time of each waypoint from the start (s)."""
+        return np.arange(self.timesteps) * self.dt
+
+    def _q(self, q, name):
+        return as_float_array(q, name, shape=(self.robot.dof,))
+
+    @staticmethod
+    def _obstacles(obstacles):
+        obstacles = list(obstacles)
+        for i, o in enumerate(obstacles):
+            if not isinstance(o, Obstacle):
+                raise InputError(f"obstacles[{i}]: expected a comoto obstacle, got {type(o).__name__}")
+        return [o._core for o in obstacles]
+
+    def _result(self, raw):
+        return PlanResult(times=self.times, solve_time=raw["timings"]["total"], **raw)
+
+    def nominal(self, start, goal, obstacles=()):
+        """The nominal trajectory: least joint motion (squared joint velocities) from ``start`` to
+        exactly ``goal`` within the limits, keeping ``d_safe`` from ``obstacles``."""
+        return self._result(self._core.nominal(self._q(start, "start"), self._q(goal, "goal"), self._obstacles(obstacles)))
+
+    def _scene(self, human, nominal, target_object, candidate_goals, weights, start, goal, obstacles):
+        if not isinstance(human, HumanPrediction):
+            raise InputError(f"human: expected comoto.HumanPrediction, got {type(human).__name__}")
+        if human.n_timesteps != self.timesteps:
+            raise InputError(f"human: has {human.n_timesteps} timesteps, the planner {self.timesteps}")
+        if human.dt is not None and abs(human.dt - self.dt) > 1e-9:
+            raise InputError(f"human: its time step {human.dt:g} s differs from the planner's {self.dt:g} s")
+        weights = self.weights if weights is None else weights
+        if not isinstance(weights, Weights):
+            raise InputError(f"weights: expected comoto.Weights, got {type(weights).__name__}")
+        if target_object is None:
+            if weights.visibility is not None:
+                raise InputError("target_object: the visibility term needs the object the person looks at (or weights.visibility=None)")
+            target_object = np.zeros(3)
+        target_object = as_float_array(target_object, "target_object", shape=(3,))
+        candidate_goals = as_float_array(np.reshape(candidate_goals, (-1, 3)) if np.size(candidate_goals) else np.zeros((0, 3)), "candidate_goals", shape=(None, 3))
+        if nominal is None:
+            nominal = self.nominal(start, goal, obstacles).trajectory
+        nominal = as_float_array(getattr(nominal, "trajectory", nominal), "nominal", shape=(self.timesteps, self.robot.dof))
+        return human._core, nominal, tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
+
+    def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None):
+        """Adapt the nominal trajectory around a predicted person (CoMOTO).
+
+        Parameters
+        ----------
+        start, goal : (dof,) arrays
+            The goal is reached exactly at the last waypoint.
+        human : HumanPrediction
+            One timestep per waypoint, synchronized with them.
+        nominal : (timesteps, dof) array or PlanResult, optional
+            The nominal trajectory; :meth:`nominal` by default. The optimization starts from it.
+        target_object : (3,) array
+            What the person looks at (base frame); needed by the visibility term.
+        candidate_goals : (k, 3) array
+            End-effector goals an observer considers besides the true one (legibility).
+        obstacles : sequence of obstacles, kept ``d_safe`` away.
+        weights : Weights, optional; the planner's by default.
+        """
+        start, goal = self._q(start, "start"), self._q(goal, "goal")
+        args = self._scene(human, nominal, target_object, candidate_goals, weights, start, goal, obstacles)
+        return self._result(self._core.plan(start, goal, *args))
+
+    def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None):
+        """The unweighted value of every term of ``weights`` on ``trajectory`` (its first and last
+        rows are taken as start and goal): the same implementation the optimizer minimizes."""
+        trajectory = as_float_array(trajectory, "trajectory", shape=(self.timesteps, self.robot.dof))
+        args = self._scene(human, nominal, target_object, candidate_goals, weights, trajectory[0], trajectory[-1], obstacles)
+        return dict(self._core.evaluate(trajectory, *args))
