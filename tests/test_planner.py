@@ -1,0 +1,178 @@
+"""The CoMOTO planner: each cost against a numpy implementation of its formula, the paper's setup
+end to end, bad input, and planning from two threads at once."""
+
+import threading
+
+import numpy as np
+import pytest
+
+import comoto
+import numpy_reference as ref
+from conftest import PAPER_LIMITS, Q_FAR, Q_NEAR, Q_START, reaching_person
+
+BODY = [("link_1", 0.1575), ("link_2", 0.0), ("link_3", 0.2045), ("link_4", 0.0), ("link_5", 0.1845), ("link_6", 0.0), ("link_7", 0.081)]
+TARGET = np.array([0.5, 0.2, 0.08])
+GOALS = np.array([[0.478, 0.0, 0.070], [0.752, 0.09, -0.089]])
+
+
+def positions(robot, trajectory):
+    """Robot points (T, 7, 3) and end effector (T, 3) of the spec, from comoto's kinematics."""
+    points, ee = [], []
+    for q in trajectory:
+        frames = robot.fk(q)
+        points.append([frames[link][:3, :3] @ [0, 0, z] + frames[link][:3, 3] for link, z in BODY])
+        ee.append(frames["tool0"][:3, 3])
+    return np.array(points), np.array(ee)
+
+
+def random_person(rng, n=20):
+    means = rng.uniform([0.2, -0.5, 0.0], [1.0, 0.5, 1.0], size=(n, 11, 3))
+    a = rng.normal(scale=0.05, size=(n, 11, 3, 3))
+    covariances = a @ np.swapaxes(a, -1, -2) + 1e-3 * np.eye(3)
+    return comoto.HumanPrediction(np.arange(n) * 0.1, means, covariances)
+
+
+ALL_TERMS = comoto.Weights(path_length=1.0, joint_velocity=1.0)
+
+
+@pytest.mark.parametrize("legibility", ["dragan", "comoto_code"])
+@pytest.mark.parametrize("scale", ["diag_norm", "none"])
+def test_costs_match_numpy(rng, legibility, scale):
+    robot = comoto.Robot.iiwa14()
+    planner = comoto.Planner(robot, joint_limits=PAPER_LIMITS, legibility=legibility, visibility_scale=scale)
+    for _ in range(5):
+        human = random_person(rng)
+        trajectory = rng.uniform(-2.5, 2.5, size=(20, 7))
+        nominal = rng.uniform(-2.5, 2.5, size=(20, 7))
+        costs = planner.evaluate(trajectory, human, nominal=nominal, target_object=TARGET, candidate_goals=GOALS, weights=ALL_TERMS)
+        points, ee = positions(robot, trajectory)
+        _, ee_nominal = positions(robot, nominal)
+        goal = ee[-1]
+        head = human.joint("head")
+        expected = {
+            "distance": ref.distance(points, human.means, human.covariances),
+            "visibility": ref.visibility(ee, human.means[:, head], human.covariances[:, head], TARGET, scale),
+            "legibility": ref.legibility_dragan(ee, goal, GOALS) if legibility == "dragan" else ref.legibility_comoto_code(ee, goal),
+            "nominal": ref.nominal(ee, ee_nominal),
+            "smoothness": ref.smoothness(trajectory),
+            "joint_velocity": ref.joint_velocity(trajectory),
+            "path_length": ref.path_length(ee),
+        }
+        assert costs.keys() == expected.keys()
+        for name, value in expected.items():
+            assert costs[name] == pytest.approx(value, rel=1e-9), name
+
+
+def clearance(robot, trajectory, obstacle, between=10):
+    """Smallest signed distance of any link to ``obstacle``, at and between the waypoints."""
+    links = [name for name in robot.link_names if name != "tool0"]
+    smallest = np.inf
+    for a, b in zip(trajectory[:-1], trajectory[1:]):
+        for s in np.linspace(0, 1, between, endpoint=False):
+            q = (1 - s) * a + s * b
+            smallest = min(smallest, min(robot.signed_distance(q, link, obstacle).distance for link in links))
+    return smallest
+
+
+def test_paper_setup(paper_planner, person):
+    nominal = paper_planner.nominal(Q_START, Q_FAR)
+    assert nominal.success
+    np.testing.assert_allclose(nominal.trajectory, np.linspace(Q_START, Q_FAR, 20), atol=1e-6)  # unconstrained: the line
+    result = paper_planner.plan(Q_START, Q_FAR, person, nominal=nominal, target_object=TARGET, candidate_goals=GOALS)
+    assert result.success, result.status
+    assert result.trajectory.shape == (20, 7)
+    np.testing.assert_allclose(result.trajectory[-1], Q_FAR, atol=1e-6)
+    np.testing.assert_array_equal(result.trajectory[0], Q_START)
+    lower, upper = PAPER_LIMITS
+    assert np.all(result.trajectory >= lower) and np.all(result.trajectory <= upper)
+    before = paper_planner.evaluate(nominal.trajectory, person, nominal=nominal, target_object=TARGET, candidate_goals=GOALS)
+    assert result.costs["distance"] < 0.9 * before["distance"]
+    assert result.solve_time > 0 and result.iterations > 1
+
+
+def test_nominal_around_a_box(paper_planner):
+    robot = paper_planner.robot
+    straight = paper_planner.nominal(Q_START, Q_FAR).trajectory
+    box = comoto.Box([0.1, 0.1, 0.1], robot.fk(straight[10], "tool0")[:3, 3])
+    assert clearance(robot, straight, box) < 0
+    result = paper_planner.nominal(Q_START, Q_FAR, obstacles=[box])
+    assert result.success, result.status
+    np.testing.assert_allclose(result.trajectory[-1], Q_FAR, atol=1e-9)
+    assert clearance(robot, result.trajectory, box) >= 0.025 - 2e-3
+    assert result.costs["collision"] < 1e-4
+
+
+def test_velocity_limits_are_respected(person):
+    robot = comoto.Robot.iiwa14()
+    planner = comoto.Planner(robot, joint_limits=PAPER_LIMITS, velocity_limits=np.full(7, 2.5), timesteps=20)
+    result = planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS)
+    assert result.success
+    assert np.all(np.abs(np.diff(result.trajectory, axis=0)) <= 2.5 * 0.1 + 1e-7)
+    # Joint a3 must travel 1.99 rad in 1.9 s: at 1 rad/s the goal cannot be reached, and that is a status.
+    slow = comoto.Planner(robot, joint_limits=PAPER_LIMITS, velocity_limits=np.full(7, 1.0))
+    result = slow.nominal(Q_START, Q_FAR)
+    assert not result.success and result.status.startswith("QpFailed")
+
+
+def test_two_threads_plan_at_once(paper_planner, person):
+    expected = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory
+    results = [None, None]
+
+    def run(i):
+        results[i] = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    for r in results:
+        np.testing.assert_array_equal(r, expected)
+
+
+def covariances_with(value, index=(3, 2)):
+    person = reaching_person()
+    covariances = person.covariances.copy()
+    covariances[index] = value
+    return person.means, covariances
+
+
+@pytest.mark.parametrize(
+    "make, error, message",
+    [
+        (lambda: comoto.HumanPrediction(np.arange(20) * 0.1, np.zeros((20, 11)), np.zeros((20, 11, 3, 3))), comoto.InputError, r"means: expected 3 dimension"),
+        (lambda: comoto.HumanPrediction(np.arange(20) * 0.1, np.zeros((20, 11, 3)), np.zeros((20, 11, 3))), comoto.InputError, r"covariances: expected 4 dimension"),
+        (lambda: comoto.HumanPrediction(np.arange(19) * 0.1, *covariances_with(np.eye(3))), comoto.InputError, "times: expected 20 values"),
+        (lambda: comoto.HumanPrediction(np.arange(20) * 0.1, *covariances_with(np.diag([1.0, np.nan, 1.0]))), comoto.InputError, "covariances: contains NaN"),
+        (lambda: comoto.HumanPrediction(np.arange(20) * 0.1, *covariances_with(np.diag([1.0, -1.0, 1.0]))), comoto.InputError, "not positive definite at timestep 3, joint 'wrist'|not positive definite at timestep 3, joint 'right_wrist'"),
+        (lambda: comoto.HumanPrediction(np.arange(20) * 0.1, *covariances_with(np.array([[1.0, 0.5, 0], [0, 1, 0], [0, 0, 1]]))), comoto.InputError, "not symmetric"),
+        (lambda: comoto.Weights(distance=0.0), comoto.InputError, "weights.distance: must be a finite positive number"),
+        (lambda: comoto.Weights(nominal=-1.0), comoto.InputError, "weights.nominal"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), dt=0.0), comoto.InputError, "dt: must be finite and positive"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), dt=-0.1), comoto.InputError, "dt: must be finite and positive"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=2), comoto.InputError, "timesteps: must be at least 3"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), legibility="fast"), comoto.InputError, "legibility: expected 'dragan' or 'comoto_code'"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(Q_START, Q_FAR), comoto.InputError, r"start: joint 3 \('joint_a4'\) = -2.54033 is outside the limits"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(7), np.full(7, 2.5)), comoto.InputError, "goal: joint 1"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(6), np.zeros(7)), comoto.InputError, r"start: expected shape \(7\)"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal([0, 0, np.nan, 0, 0, 0, 0], np.zeros(7)), comoto.InputError, "start: contains NaN"),
+    ],
+)
+def test_bad_input(make, error, message):
+    with pytest.raises(error, match=message):
+        make()
+
+
+def test_bad_plan_arguments(paper_planner, person):
+    with pytest.raises(comoto.InputError, match="human: has 10 timesteps, the planner 20"):
+        paper_planner.plan(Q_START, Q_FAR, reaching_person(10), target_object=TARGET)
+    with pytest.raises(comoto.InputError, match="time step 0.2 s differs"):
+        paper_planner.plan(Q_START, Q_FAR, reaching_person(20, dt=0.2), target_object=TARGET)
+    with pytest.raises(comoto.InputError, match="target_object: the visibility term needs"):
+        paper_planner.plan(Q_START, Q_FAR, person)
+    with pytest.raises(comoto.InputError, match=r"nominal: expected shape \(20, 7\)"):
+        paper_planner.plan(Q_START, Q_FAR, person, nominal=np.zeros((19, 7)), target_object=TARGET)
+    with pytest.raises(comoto.InputError, match="obstacles.0.: expected a comoto obstacle"):
+        paper_planner.nominal(Q_START, Q_FAR, obstacles=["box"])
+    # Without the visibility term no target is needed.
+    assert paper_planner.plan(Q_START, Q_NEAR, person, weights=comoto.Weights(visibility=None)).success
