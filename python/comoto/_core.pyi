@@ -2,12 +2,12 @@
 
 from collections.abc import Callable
 from os import PathLike
-from typing import final
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["IIWA14_URDF", "Obstacle", "Robot", "__version__"]
+__all__ = ["HumanPrediction", "IIWA14_URDF", "Obstacle", "Planner", "Robot", "__version__"]
 __version__: str
 IIWA14_URDF: str
 
@@ -54,3 +54,46 @@ class Robot:
     def signed_distance(
         self, q: NDArray[np.float64], link: str, obstacle: Obstacle
     ) -> tuple[float, list[float], list[float], list[float], list[float]]: ...
+
+@final
+class HumanPrediction:
+    def __new__(cls, means: NDArray[np.float64], covariances: NDArray[np.float64], joint_names: list[str]) -> HumanPrediction: ...
+
+@final
+class Planner:
+    def __new__(
+        cls,
+        robot: Robot,
+        timesteps: int,
+        dt: float,
+        lower: list[float],
+        upper: list[float],
+        velocity: list[float] | None,
+        d_safe: float,
+        collision_substeps: int,
+        legibility: str,
+        visibility_scale: str,
+        sco: dict[str, float],
+    ) -> Planner: ...
+    def nominal(self, start: NDArray[np.float64], goal: NDArray[np.float64], obstacles_: list[Obstacle]) -> dict[str, Any]: ...
+    def plan(
+        self,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        human: HumanPrediction,
+        nominal: NDArray[np.float64],
+        target_object: tuple[float, float, float],
+        candidate_goals: NDArray[np.float64],
+        weights: dict[str, float | None],
+        obstacles: list[Obstacle],
+    ) -> dict[str, Any]: ...
+    def evaluate(
+        self,
+        trajectory: NDArray[np.float64],
+        human: HumanPrediction,
+        nominal: NDArray[np.float64],
+        target_object: tuple[float, float, float],
+        candidate_goals: NDArray[np.float64],
+        weights: dict[str, float | None],
+        obstacles: list[Obstacle],
+    ) -> dict[str, float]: ...
