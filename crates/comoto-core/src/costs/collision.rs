@@ -3,7 +3,9 @@
 //! evenly spaced configurations between consecutive waypoints (joint-space interpolation), so that
 //! a step cannot tunnel through a thin obstacle. The signed distance is linearized through the
 //! witness point's Jacobian; between waypoints the linearization is split between the two
-//! neighbours by the interpolation fraction.
+//! neighbours by the interpolation fraction. Pairs whose bounding spheres are more than
+//! [`ACTIVATION_M`] beyond the margin are not queried: their hinge is flat (as TrajOpt ignores
+//! contacts beyond its buffer).
 
 use std::sync::Arc;
 
@@ -13,6 +15,10 @@ use super::{ConvexModel, Cost, Hinge};
 use crate::geometry::Obstacle;
 use crate::trajectory::TrajectoryState;
 use crate::Robot;
+
+/// How far beyond `d_safe` a pair's bounding spheres must be for the pair to be left out of the
+/// convex model (m): more than a trust-box step can move a link.
+pub const ACTIVATION_M: f64 = 0.15;
 
 /// The collision term.
 #[derive(Debug, Clone)]
@@ -86,6 +92,9 @@ impl Cost for Collision {
     fn value(&self, state: &TrajectoryState) -> f64 {
         let mut total = 0.0;
         self.for_each(state, |_, link, frames, obstacle| {
+            if self.robot.distance_lower_bound(frames, link, obstacle).is_some_and(|lb| lb >= self.d_safe) {
+                return;
+            }
             if let Some(sd) = self.distance(frames, link, obstacle) {
                 total += (self.d_safe - sd.distance).max(0.0);
             }
@@ -98,8 +107,9 @@ impl Cost for Collision {
         let n = state.n_timesteps();
         let mut gradient = vec![0.0; dof];
         self.for_each(state, |sample, link, frames, obstacle| {
-            let sd = self.distance(frames, link, obstacle);
-            let constant = sd.map_or(-f64::INFINITY, |sd| self.d_safe - sd.distance).max(-1e6);
+            let bound = self.robot.distance_lower_bound(frames, link, obstacle).unwrap_or(f64::INFINITY);
+            let sd = if bound > self.d_safe + ACTIVATION_M { None } else { self.distance(frames, link, obstacle) };
+            let constant = sd.map_or(self.d_safe - bound, |sd| self.d_safe - sd.distance).max(-1e6);
             match &sd {
                 Some(sd) => self.robot.distance_gradient_into(frames, link, sd, &mut gradient),
                 None => gradient.fill(0.0),

@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 use parry3d_f64::math::Vector;
 use parry3d_f64::shape::SharedShape;
 
-use super::glam::to_glam;
+use super::glam::{to_glam, to_point};
 use crate::{Error, Result};
 
 /// A convex collision shape in its own frame. Cylinders and capsules run along their frame's z axis,
@@ -120,13 +120,18 @@ pub struct Collider {
     parry_pose: Isometry3<f64>,
     /// How far the shape extends beyond `parry` (the radius of a capsule).
     margin: f64,
+    /// A sphere enclosing the shape, in the frame it is fixed in: `(centre, radius)`.
+    bounding_sphere: (Point3<f64>, f64),
 }
 
 impl Collider {
     /// Places `shape` at `pose` in its frame. Fails on a degenerate or non-finite shape.
     pub fn new(shape: Shape, pose: Isometry3<f64>) -> Result<Self> {
         let (parry, correction, margin) = shape.to_parry()?;
-        Ok(Self { shape, pose, parry, parry_pose: pose * correction, margin })
+        let parry_pose = pose * correction;
+        let sphere = parry.compute_local_bounding_sphere();
+        let bounding_sphere = (parry_pose * to_point(sphere.center()), sphere.radius() + margin);
+        Ok(Self { shape, pose, parry, parry_pose, margin, bounding_sphere })
     }
 
     /// The shape.
@@ -149,6 +154,14 @@ impl Collider {
 
     pub(crate) fn margin(&self) -> f64 {
         self.margin
+    }
+
+    /// A lower bound of the distance to `other` when this collider's frame is at `T_base_self`
+    /// and the other's at `T_base_other`: the gap between their bounding spheres.
+    pub fn distance_lower_bound(&self, t_base_self: &Isometry3<f64>, other: &Collider, t_base_other: &Isometry3<f64>) -> f64 {
+        let (ca, ra) = self.bounding_sphere;
+        let (cb, rb) = other.bounding_sphere;
+        ((t_base_self * ca) - (t_base_other * cb)).norm() - ra - rb
     }
 }
 

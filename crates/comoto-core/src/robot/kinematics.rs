@@ -101,6 +101,13 @@ impl Robot {
         Ok(best)
     }
 
+    /// A lower bound of the signed distance between `link` and `obstacle` (from bounding spheres);
+    /// `None` if the link has no shapes.
+    pub fn distance_lower_bound(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle) -> Option<f64> {
+        let identity = Isometry3::identity();
+        self.links[link].colliders.iter().map(|c| c.distance_lower_bound(&frames[link], obstacle, &identity)).reduce(f64::min)
+    }
+
     /// The gradient of a signed distance of `link` with respect to the joints: `n . J_p`, with `p`
     /// the witness point on the link and `n` the normal (the witness moves with the link).
     pub fn distance_gradient_into(&self, frames: &[Isometry3<f64>], link: usize, sd: &SignedDistance, out: &mut [f64]) {
