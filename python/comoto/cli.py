@@ -23,6 +23,49 @@ def _demo(args):
     return 0
 
 
+def _training_and_test(train_dir, test_dir, n_train):
+    """Up to ``n_train`` reaches to train on and the reaches to test on. From one folder, every
+    fourth motion (by trajectory number) is held out for testing."""
+    from pathlib import Path
+
+    from .human import load_recorded
+
+    train, problems = load_recorded(train_dir)
+    for p in problems:
+        print(f"skipped {p.path.name}: {p.reason}", file=sys.stderr)
+    if Path(train_dir).resolve() == Path(test_dir).resolve():
+        test = train[3::4]
+        train = [m for i, m in enumerate(train) if i % 4 != 3]
+    else:
+        test, problems = load_recorded(test_dir)
+        for p in problems:
+            print(f"skipped {p.path.name}: {p.reason}", file=sys.stderr)
+    return train[:n_train], test
+
+
+def _predict_eval(args):
+    """Train the reach predictor by the paper's recipe and report its figures on unseen reaches."""
+    import json
+    import time
+
+    from .human import ReachPredictor, evaluate_predictor
+
+    train, test = _training_and_test(args.train, args.test, args.n_train)
+    motions = train + [m.still() for m in train]
+    print(f"training on {len(train)} reaching and {len(train)} still motions ({args.mode}), testing on {len(test)} reaches")
+    started = time.perf_counter()
+    predictor = ReachPredictor(mode=args.mode, random_state=args.seed).fit(motions)
+    print(f"fitted in {time.perf_counter() - started:.1f} s: {len(predictor.classes_)} classes")
+    figures = evaluate_predictor(predictor, test)
+    for name, value in figures.items():
+        unit = " m" if name.endswith(("ade", "fde")) else ""
+        print(f"{name:>24s}: {value:.4f}{unit}" if isinstance(value, float) else f"{name:>24s}: {value}")
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump({"mode": args.mode, "seed": args.seed, "n_train": len(train), **figures}, out, indent=2)
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="comoto", description="Anticipatory human-robot collaboration (CoMOTO).")
     parser.add_argument("--version", action="version", version=f"comoto {__version__}")
@@ -32,10 +75,18 @@ def main(argv=None):
     demo.add_argument("--tip", help="tip link of the chain")
     demo.add_argument("--q", type=float, nargs="+", help="joint values (rad); zeros by default")
     demo.set_defaults(run=_demo)
+    evaluate = commands.add_parser("predict-eval", help="train the motion predictor on recorded reaches and evaluate it on unseen ones")
+    evaluate.add_argument("--train", required=True, help="folder of recorded motions to train on")
+    evaluate.add_argument("--test", required=True, help="folder of recorded motions to test on (the same folder holds out every fourth)")
+    evaluate.add_argument("--json", help="also write the figures to this JSON file")
+    evaluate.add_argument("--mode", choices=["labelled", "online"], default="labelled", help="how the library is grown (default: labelled)")
+    evaluate.add_argument("--n-train", type=int, default=100, help="reaching motions to train on (each also gives a still one)")
+    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.set_defaults(run=_predict_eval)
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except ComotoError as error:
+    except (ComotoError, OSError) as error:
         print(f"comoto: error: {error}", file=sys.stderr)
         return 2
 

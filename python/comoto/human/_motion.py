@@ -1,0 +1,53 @@
+"""Recorded or generated right-arm motions: shoulder, elbow, wrist and palm positions (m) at
+100 Hz, one row per frame, columns x, y, z of each joint in that order."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: The recorded joints, in column order.
+ARM_JOINTS = ("right_shoulder", "right_elbow", "right_wrist", "right_palm")
+#: Frames per second of recorded motion.
+RATE_HZ = 100.0
+#: Frames of motion held to make a "still, arm out" motion (as the CoMOTO authors did).
+STILL_FRAMES = 250
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One motion: ``frames`` is ``(n_frames, 12)``; ``kind`` is ``"reach"`` or ``"still"``."""
+
+    name: str
+    frames: np.ndarray
+    kind: str = "reach"
+
+    @property
+    def n_frames(self):
+        return len(self.frames)
+
+    @property
+    def joints(self):
+        """``(n_frames, 4, 3)``: shoulder, elbow, wrist, palm."""
+        return self.frames.reshape(len(self.frames), 4, 3)
+
+    @property
+    def duration(self):
+        """Seconds."""
+        return self.n_frames / RATE_HZ
+
+    def segment_lengths(self):
+        """Median shoulder-elbow, elbow-wrist and wrist-palm lengths (m)."""
+        j = self.joints
+        return np.median(np.linalg.norm(np.diff(j, axis=1), axis=2), axis=0)
+
+    def palm_speed(self):
+        """Palm speed between consecutive frames (m/s)."""
+        return np.linalg.norm(np.diff(self.joints[:, 3], axis=0), axis=1) * RATE_HZ
+
+    def still(self, n_frames=STILL_FRAMES):
+        """The final pose of this motion held for ``n_frames``: a "still, arm out" motion."""
+        return Motion(f"{self.name}-still", np.repeat(self.frames[-1:], n_frames, axis=0), "still")
+
+    def offset(self, translation):
+        """This motion translated by ``translation`` (3,), e.g. into a scenario's world frame."""
+        return Motion(self.name, self.frames + np.tile(np.asarray(translation, dtype=float), 4), self.kind)
