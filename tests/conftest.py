@@ -62,3 +62,14 @@ def paper_planner():
     import comoto
 
     return comoto.Planner(comoto.Robot.iiwa14(), joint_limits=PAPER_LIMITS)
+
+
+DATA = SHARED / "data" / "luo_berenson_reaching"
+
+
+@pytest.fixture
+def recorded_dir():
+    """The shared recorded reaching motions, or a skip when this checkout has none beside it."""
+    if not (DATA / "trajectories").is_dir():
+        pytest.skip(f"recorded motion data not found at {DATA}")
+    return DATA / "trajectories"

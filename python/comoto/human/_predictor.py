@@ -3,12 +3,13 @@ of Gaussian mixtures over time-indexed frames (palm classes, then full-arm model
 grown online without labels, and Gaussian mixture regression from the first second of a motion."""
 
 import pickle
+import warnings
 from pathlib import Path
 
 import numpy as np
 from scipy.linalg import solve_banded
 from sklearn.base import BaseEstimator
-from sklearn.exceptions import NotFittedError
+from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sklearn.mixture import GaussianMixture
 from sklearn.utils import check_random_state
 
@@ -45,7 +46,10 @@ class _Model:
         self.rows.append(rows)
         self.lengths.append(length)
         self.gmm.set_params(warm_start=True, max_iter=max_iter)
-        self.gmm.fit(np.vstack(self.rows))
+        with warnings.catch_warnings():
+            # A few EM steps from the current fit are the update, not a failed fit.
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            self.gmm.fit(np.vstack(self.rows))
 
     @property
     def mean_length(self):

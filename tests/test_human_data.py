@@ -1,0 +1,127 @@
+"""Recorded motion: the validating loader, the fetcher, the synthetic generator against the
+recorded statistics, still motions and the skeleton."""
+
+import numpy as np
+import pytest
+
+import comoto
+from comoto.human import DataError, Motion, Skeleton, fetch_recorded, load_recorded, synthetic
+
+
+def write(path, rows):
+    path.write_text("\n".join(",".join(str(v) for v in row) for row in rows) + "\n")
+
+
+def arm_frames(n=150):
+    """A plausible arm, hanging still."""
+    frame = np.array([1.8, 1.3, 1.43, 1.75, 1.3, 1.07, 1.7, 1.25, 0.84, 1.68, 1.22, 0.79])
+    return np.repeat(frame[None], n, axis=0)
+
+
+def test_loader_reports_each_bad_file_and_keeps_the_good(tmp_path):
+    write(tmp_path / "traj_1.csv", arm_frames())
+    write(tmp_path / "traj_2.csv", arm_frames()[:, :11])
+    rows = arm_frames().astype(object)
+    rows[5, 3] = "abc"
+    write(tmp_path / "traj_3.csv", rows)
+    nan = arm_frames()
+    nan[7, 2] = np.nan
+    write(tmp_path / "traj_4.csv", nan)
+    write(tmp_path / "traj_5.csv", arm_frames(50))
+    squashed = arm_frames()
+    squashed[:, 3:9] = np.tile(squashed[:, :3], 2) + 0.05  # elbow and wrist at the shoulder
+    write(tmp_path / "traj_6.csv", squashed)
+    motions, problems = load_recorded(tmp_path)
+    assert [m.name for m in motions] == ["traj_1"]
+    reasons = {p.path.name: p.reason for p in problems}
+    assert reasons["traj_2.csv"] == "line 1: 11 columns, expected 12"
+    assert reasons["traj_3.csv"] == "line 6: a cell is not a number"
+    assert reasons["traj_4.csv"] == "line 8: NaN or infinite value"
+    assert reasons["traj_5.csv"] == "50 frames, fewer than 120"
+    assert reasons["traj_6.csv"].startswith("not an anatomical arm: median shoulder-elbow length")
+    with pytest.raises(DataError, match="5 unusable file"):
+        load_recorded(tmp_path, on_error="raise")
+    with pytest.raises(FileNotFoundError):
+        load_recorded(tmp_path / "missing")
+
+
+def test_loader_flags_the_known_defects(recorded_dir):
+    motions, problems = load_recorded(recorded_dir)
+    bad = {int(p.path.stem.split("_")[1]) for p in problems}
+    known = {26, 27, 28, 30, *range(67, 103)}
+    assert bad == {n for n in known if n % 2 == 0}
+    assert len(motions) + len(problems) == 151
+    assert all(120 <= m.n_frames for m in motions)
+
+
+def test_fetcher_verifies_and_caches(recorded_dir, tmp_path):
+    base = recorded_dir.resolve().as_uri()
+    folder = fetch_recorded(data_home=tmp_path, base_url=base, trajectories=[120, 124])
+    assert sorted(p.name for p in folder.iterdir()) == ["traj_120.csv", "traj_124.csv"]
+    np.testing.assert_array_equal(load_recorded(folder / "traj_120.csv")[0][0].frames, load_recorded(recorded_dir / "traj_120.csv")[0][0].frames)
+    # Cached: usable offline.
+    assert fetch_recorded(data_home=tmp_path, base_url="file:///nowhere", trajectories=[120], download_if_missing=False) == folder
+    with pytest.raises(OSError, match="not cached"):
+        fetch_recorded(data_home=tmp_path, trajectories=[2], download_if_missing=False)
+    # A file that does not match its checksum is refused and not kept.
+    fake = tmp_path / "fake"
+    fake.mkdir()
+    (fake / "traj_2.csv").write_text("1,2,3\n")
+    with pytest.raises(OSError, match="SHA-256"):
+        fetch_recorded(data_home=tmp_path, base_url=fake.as_uri(), trajectories=[2])
+    assert not (folder / "traj_2.csv").exists()
+    with pytest.raises(ValueError, match="not in the data set"):
+        fetch_recorded(data_home=tmp_path, trajectories=[9999])
+
+
+def statistics(motions):
+    return {
+        "segments": np.median([m.segment_lengths() for m in motions], axis=0),
+        "duration": np.median([m.duration for m in motions]),
+        "peak_speed": np.median([m.palm_speed().max() for m in motions]),
+        "reach": np.median([np.linalg.norm(m.joints[-1, 3] - m.joints[0, 3]) for m in motions]),
+        "end_speed": np.median([m.palm_speed()[-10:].mean() for m in motions]),
+    }
+
+
+def test_synthetic_reaches_match_the_recorded_statistics(recorded_dir):
+    generated = synthetic(200, seed=0)
+    recorded, _ = load_recorded(recorded_dir)
+    g, r = statistics(generated), statistics(recorded)
+    np.testing.assert_allclose(g["segments"], r["segments"], atol=0.01)
+    assert abs(g["duration"] - r["duration"]) < 0.3
+    assert abs(g["peak_speed"] - r["peak_speed"]) < 0.25
+    assert abs(g["reach"] - r["reach"]) < 0.08
+    assert g["end_speed"] < 0.05 and r["end_speed"] < 0.05
+    durations = [m.duration for m in generated]
+    assert 1.2 <= min(durations) and max(durations) <= 5.6
+
+
+def test_synthetic_is_seeded_and_still_motions_hold_the_final_pose():
+    a, b, c = synthetic(3, seed=1), synthetic(3, seed=1), synthetic(3, seed=2)
+    np.testing.assert_array_equal(a[0].frames, b[0].frames)
+    assert not np.array_equal(a[0].frames, c[0].frames)
+    still = synthetic(3, kind="still", seed=1)
+    assert all(m.kind == "still" and m.n_frames == 250 for m in still)
+    np.testing.assert_array_equal(still[0].frames, np.repeat(a[0].frames[-1:], 250, axis=0))
+    with pytest.raises(ValueError, match="kind"):
+        synthetic(1, kind="run")
+
+
+def test_skeleton_offsets_and_covariances():
+    arm = np.array([[[0.0, 0, 1.4], [0, 0, 1.1], [0.1, 0, 0.9], [0.15, 0, 0.9]]])
+    skeleton = Skeleton(world_offset=(-1.5, -0.4, 0.1))
+    means = skeleton.extend_means(arm)[0]
+    names = comoto.SKELETON_JOINTS
+    at = {name: means[i] - np.array([-1.5, -0.4, 0.1]) for i, name in enumerate(names)}
+    np.testing.assert_allclose(at["neck"], [0.2, 0, 1.4])
+    np.testing.assert_allclose(at["head"], [0.2, 0, 1.55])
+    np.testing.assert_allclose(at["torso"], [0.2, 0, 0.8])
+    np.testing.assert_allclose(at["left_shoulder"], [0.4, 0, 1.4])
+    np.testing.assert_allclose(at["left_palm"], [0.4, 0, 0.7])
+    covariances = np.stack([np.eye(3) * (i + 1) for i in range(4)])[None]
+    extended = skeleton.extend_covariances(covariances)
+    assert extended.shape == (1, 11, 3, 3)
+    np.testing.assert_array_equal(extended[0, 4:], np.repeat(covariances[0, :1], 7, axis=0))
+    custom = Skeleton(offsets={**comoto.human.DEFAULT_OFFSETS, "neck": ("right_shoulder", (-0.2, 0.0, 0.0))})
+    np.testing.assert_allclose(custom.extend_means(arm)[0, 4], [-0.2, 0, 1.4])

@@ -1,0 +1,116 @@
+"""The reach predictor: Gaussian mixture regression against a brute-force conditional, the
+scikit-learn conventions, predictions and bad input."""
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
+from sklearn.mixture import GaussianMixture
+
+import comoto
+from comoto.human import Motion, ReachPredictor, gmr, synthetic
+
+
+def brute_force_conditional(gmm, tau):
+    """p(x | tau) of a fitted mixture, from each component's precision matrix and the marginal
+    densities of tau: the exact mean and covariance of the conditional mixture."""
+    responsibilities, means, covariances = [], [], []
+    for w, mu, sigma in zip(gmm.weights_, gmm.means_, gmm.covariances_):
+        precision = np.linalg.inv(sigma)
+        cov = np.linalg.inv(precision[1:, 1:])
+        means.append(mu[1:] - cov @ precision[1:, :1] @ [tau - mu[0]])
+        covariances.append(cov)
+        responsibilities.append(w * multivariate_normal(mu[0], sigma[0, 0]).pdf(tau))
+    beta = np.array(responsibilities) / np.sum(responsibilities)
+    mean = np.einsum("k,ka->a", beta, means)
+    second = sum(b * (c + np.outer(m, m)) for b, c, m in zip(beta, covariances, means))
+    return beta, np.array(means), np.array(covariances), mean, second - np.outer(mean, mean)
+
+
+def test_gmr_matches_the_brute_force_conditional(rng):
+    data = np.hstack([rng.uniform(0, 200, (600, 1)), rng.normal(size=(600, 4))])
+    data[:, 1:] += np.sin(data[:, :1] / 30)
+    gmm = GaussianMixture(3, random_state=0).fit(data)
+    tau = np.array([5.0, 80.0, 150.0])
+    mean, cov_mixture = gmr(gmm.weights_, gmm.means_, gmm.covariances_, tau, cov_mode="mixture")
+    _, cov_calinon = gmr(gmm.weights_, gmm.means_, gmm.covariances_, tau, cov_mode="calinon")
+    for i, t in enumerate(tau):
+        beta, _, component_covariances, expected_mean, expected_cov = brute_force_conditional(gmm, t)
+        np.testing.assert_allclose(mean[i], expected_mean, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(cov_mixture[i], expected_cov, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(cov_calinon[i], np.einsum("k,kab->ab", beta**2, component_covariances), rtol=1e-9, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def training():
+    reaches = synthetic(30, seed=3)
+    return reaches + [m.still() for m in reaches]
+
+
+@pytest.fixture(scope="module")
+def fitted(training):
+    return ReachPredictor(random_state=0).fit(training)
+
+
+def test_estimator_conventions(fitted):
+    predictor = ReachPredictor(n_arm_components=2, random_state=1)
+    assert predictor.get_params()["n_arm_components"] == 2
+    assert clone(predictor).get_params() == predictor.get_params()
+    assert not hasattr(clone(fitted), "classes_")
+    with pytest.raises(NotFittedError, match="call fit"):
+        predictor.predict(np.zeros((100, 12)))
+
+
+def test_prediction_shapes_classes_and_accuracy(fitted):
+    test = synthetic(6, seed=99)
+    for motion in test:
+        assert fitted.classify(motion.frames[:100]) == "reach"
+        assert fitted.classify(motion.still().frames[:100]) == "still"
+        prediction = fitted.predict(motion.frames[:100], horizon=20, dt=0.1)
+        assert isinstance(prediction, comoto.HumanPrediction)
+        assert prediction.means.shape == (20, 11, 3) and prediction.covariances.shape == (20, 11, 3, 3)
+        np.testing.assert_allclose(prediction.times, np.arange(20) * 0.1)
+        # It starts at the last observation, and every covariance is positive definite.
+        np.testing.assert_allclose(prediction.means[0, :4], motion.joints[99], atol=1e-12)
+        assert np.all(np.linalg.eigvalsh(prediction.covariances) > 0)
+        truth = motion.joints[np.minimum(99 + np.arange(20) * 10, motion.n_frames - 1), 3]
+        assert np.linalg.norm(prediction.means[-1, 3] - truth[-1]) < 0.15
+
+
+def test_seeded_fits_agree_and_save_load_round_trips(training, fitted, tmp_path):
+    again = ReachPredictor(random_state=0).fit(training)
+    observed = training[0].frames[:100]
+    np.testing.assert_array_equal(again.predict(observed).means, fitted.predict(observed).means)
+    fitted.save(tmp_path / "predictor.pkl")
+    loaded = ReachPredictor.load(tmp_path / "predictor.pkl")
+    np.testing.assert_array_equal(loaded.predict(observed).covariances, fitted.predict(observed).covariances)
+
+
+def test_online_mode_grows_a_library(training):
+    predictor = ReachPredictor(mode="online", random_state=0).fit(training[:8] + training[30:38])
+    assert len(predictor.classes_) >= 1
+    assert sum(len(c["kinds"]) for c in predictor.classes_) == 16
+    prediction = predictor.predict(training[0].frames[:100])
+    assert prediction.means.shape == (20, 11, 3)
+
+
+def test_bad_input(fitted):
+    with pytest.raises(comoto.InputError, match="training set is empty"):
+        ReachPredictor().fit([])
+    with pytest.raises(comoto.InputError, match="fewer than n_observed"):
+        ReachPredictor().fit([Motion("short", np.zeros((50, 12)))])
+    with pytest.raises(comoto.InputError, match=r"motions\[0\]: expected a comoto.human.Motion"):
+        ReachPredictor().fit([np.zeros((150, 12))])
+    with pytest.raises(comoto.InputError, match="observed: 60 frames, fewer than n_observed = 100"):
+        fitted.predict(np.zeros((60, 12)))
+    with pytest.raises(comoto.InputError, match=r"observed: expected shape \(n_frames, 12\)"):
+        fitted.predict(np.zeros((100, 9)))
+    nan = np.ones((100, 12))
+    nan[3, 3] = np.nan
+    with pytest.raises(comoto.InputError, match="observed: contains NaN"):
+        fitted.predict(nan)
+    with pytest.raises(comoto.InputError, match="dt: must be a positive multiple of 0.01 s"):
+        fitted.predict(np.ones((100, 12)), dt=0.015)
+    with pytest.raises(comoto.InputError, match="mode"):
+        ReachPredictor(mode="magic").fit(synthetic(1))
