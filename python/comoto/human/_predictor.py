@@ -23,10 +23,11 @@ _PALM = slice(9, 12)
 _LOG_DBL_MIN = np.log(np.finfo(float).tiny)
 
 
-def _rows(frames, columns):
-    """``[tau, x]`` rows of a motion: the absolute frame index (from 1), then the columns."""
+def _rows(frames, columns, step=1):
+    """``[tau, x]`` rows of every ``step``-th frame of a motion: the absolute frame index (from 1),
+    then the columns."""
     tau = np.arange(1, len(frames) + 1, dtype=float)[:, None]
-    return np.hstack([tau, frames[:, columns]])
+    return np.hstack([tau, frames[:, columns]])[::step]
 
 
 def _score(gmm, rows):
@@ -81,6 +82,9 @@ class ReachPredictor(BaseEstimator):
     update_iter : int
         EM iterations of the incremental update when a motion joins a model (from its current
         parameters).
+    frame_step : int
+        Mixtures are fitted on every ``frame_step``-th frame (motion at 100 Hz is smooth enough
+        that 2 loses nothing and halves the work); scores use every frame.
     cov_mode : {"calinon", "mixture"}
         Covariance of the regression; see :func:`comoto.human.gmr`.
     n_observed : int
@@ -92,7 +96,7 @@ class ReachPredictor(BaseEstimator):
 
     def __init__(self, mode="labelled", n_palm_components=2, n_arm_components=3, palm_threshold=_LOG_DBL_MIN + 700,
                  arm_threshold=_LOG_DBL_MIN + 600, n_palm_copies=5, n_arm_copies=10, palm_deviation=10.0, arm_deviation=45.0,
-                 reg_covar=1e-5, tol=1e-6, max_iter=500, update_iter=10, cov_mode="calinon", n_observed=100, skeleton=None, random_state=None):
+                 reg_covar=1e-5, tol=1e-6, max_iter=500, update_iter=10, frame_step=2, cov_mode="calinon", n_observed=100, skeleton=None, random_state=None):
         self.mode = mode
         self.n_palm_components = n_palm_components
         self.n_arm_components = n_arm_components
@@ -106,6 +110,7 @@ class ReachPredictor(BaseEstimator):
         self.tol = tol
         self.max_iter = max_iter
         self.update_iter = update_iter
+        self.frame_step = frame_step
         self.cov_mode = cov_mode
         self.n_observed = n_observed
         self.skeleton = skeleton
@@ -135,7 +140,7 @@ class ReachPredictor(BaseEstimator):
 
     def _new_model(self, motion, columns, n_components, n_copies, deviation, rng):
         copies = self._copies(motion.frames, columns, n_copies, deviation, rng)
-        return _Model(np.vstack([_rows(c, columns) for c in copies]), [motion.n_frames], self._gmm(n_components))
+        return _Model(np.vstack([_rows(c, columns, self.frame_step) for c in copies]), [motion.n_frames], self._gmm(n_components))
 
     def _validate_motions(self, motions):
         motions = list(motions)
@@ -168,8 +173,9 @@ class ReachPredictor(BaseEstimator):
                 raise InputError(f"y: expected {len(motions)} labels, got {len(labels)}")
             for label in sorted(set(labels)):
                 members = [m for m, lab in zip(motions, labels) if lab == label]
-                palm = _Model(np.vstack([_rows(m.frames, _PALM) for m in members]), [m.n_frames for m in members], self._gmm(self.n_palm_components))
-                arm = _Model(np.vstack([_rows(m.frames, all_columns) for m in members]), [m.n_frames for m in members], self._gmm(self.n_arm_components))
+                step = self.frame_step
+                palm = _Model(np.vstack([_rows(m.frames, _PALM, step) for m in members]), [m.n_frames for m in members], self._gmm(self.n_palm_components))
+                arm = _Model(np.vstack([_rows(m.frames, all_columns, step) for m in members]), [m.n_frames for m in members], self._gmm(self.n_arm_components))
                 self.classes_.append({"palm": palm, "arms": [arm], "kinds": [m.kind for m in members], "label": label})
         else:
             for index in rng.permutation(len(motions)):
@@ -193,12 +199,11 @@ class ReachPredictor(BaseEstimator):
         scores = self._class_scores(motion.frames) if self.classes_ else np.array([])
         if scores.size and scores.max() > self.palm_threshold:
             c = self.classes_[int(np.argmax(scores))]
-            c["palm"].add(_rows(motion.frames, _PALM), motion.n_frames, self.update_iter)
+            c["palm"].add(_rows(motion.frames, _PALM, self.frame_step), motion.n_frames, self.update_iter)
             c["kinds"].append(motion.kind)
-            rows = _rows(motion.frames, all_columns)
-            arm_scores = [_score(a.gmm, rows) for a in c["arms"]]
+            arm_scores = [_score(a.gmm, _rows(motion.frames, all_columns)) for a in c["arms"]]
             if max(arm_scores) > self.arm_threshold:
-                c["arms"][int(np.argmax(arm_scores))].add(rows, motion.n_frames, self.update_iter)
+                c["arms"][int(np.argmax(arm_scores))].add(_rows(motion.frames, all_columns, self.frame_step), motion.n_frames, self.update_iter)
             else:
                 c["arms"].append(self._new_model(motion, all_columns, self.n_arm_components, self.n_arm_copies, self.arm_deviation, rng))
             return
