@@ -111,7 +111,7 @@ def main():
         plan = lambda: planner.plan(Q_START, Q_FAR, human, nominal=nominal, target_object=TARGET, candidate_goals=GOALS, weights=weights)
         t_comoto, result = median_time(plan, args.runs)
         f_comoto = objective(planner, result.trajectory, human, nominal, weights)
-        print(f"comoto      T = {n:<5d}{t_comoto * 1e3:10.2f} ms{result.status:>14s}{f_comoto:14.4f}   ({result.iterations} iterations, {result.qp_solves} QPs)")
+        print(f"comoto      T = {n:<5d}{t_comoto * 1e3:10.2f} ms{result.status:>14s}{f_comoto:14.4f}   ({result.iterations} iterations, {result.qp_solves} QPs, solver {result.solve_time * 1e3:.2f} ms)")
         if n != 20:
             continue
         reference = ScipyComoto(robot, human, nominal, weights)
