@@ -66,6 +66,44 @@ def _predict_eval(args):
     return 0
 
 
+def _evaluate(args):
+    """Run the paper's experiment and write its table and pictures."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from . import experiment, plots, report, stats
+    from .scenarios import SCENARIO_DIR, Scenario, paper_scenarios
+
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()):
+        if not args.force:
+            print(f"comoto: error: output folder '{out}' exists and is not empty (pass --force to overwrite)", file=sys.stderr)
+            return 2
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    scenarios = paper_scenarios() if not args.scenario else [Scenario.load(s if s.endswith(".toml") else SCENARIO_DIR / f"{s}.toml") for s in args.scenario]
+    source = experiment.MotionSource.choose(args.data, seed=args.seed)
+    print(f"people: {source.kind} ({source.location}); profile: {args.profile}; fitting the motion predictor...")
+    run = experiment.Experiment(source, profile=args.profile, seed=args.seed)
+    results, separations = experiment.run(run, scenarios, out)
+    summary = stats.summarize(results["trials"])
+    results["scenarios"] = summary
+    results["stats"] = stats.statistics(results["trials"], [s.name for s in scenarios])
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    (out / "table.md").write_text(report.markdown(summary, results["stats"]))
+    report.write_csv(out / "table.csv", summary)
+    for scenario in summary:
+        plots.radar(out / f"radar_{scenario}.png", scenario, summary[scenario])
+        plots.separation(out / f"separation_{scenario}.png", scenario, separations.get(scenario, []))
+    print()
+    print(report.terminal(summary, results["stats"], bold=sys.stdout.isatty()))
+    if results["failures"]:
+        print(f"\n{len(results['failures'])} trial(s) failed; see results.json")
+    print(f"\nwrote {out}/: results.json, table.md, table.csv, radar_*.png, separation_*.png")
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="comoto", description="Anticipatory human-robot collaboration (CoMOTO).")
     parser.add_argument("--version", action="version", version=f"comoto {__version__}")
@@ -75,6 +113,14 @@ def main(argv=None):
     demo.add_argument("--tip", help="tip link of the chain")
     demo.add_argument("--q", type=float, nargs="+", help="joint values (rad); zeros by default")
     demo.set_defaults(run=_demo)
+    run = commands.add_parser("evaluate", help="run the paper's experiment: three scenarios, CoMOTO and four baselines, the table")
+    run.add_argument("--data", help="folder of recorded motions (default: the local cache if present, else synthetic people)")
+    run.add_argument("--scenario", action="append", help="a scenario name or TOML file (repeatable; default: the paper's three)")
+    run.add_argument("--profile", choices=["default", "paper"], default="default", help="weight profile (default: default)")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")
+    run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    run.set_defaults(run=_evaluate)
     evaluate = commands.add_parser("predict-eval", help="train the motion predictor on recorded reaches and evaluate it on unseen ones")
     evaluate.add_argument("--train", required=True, help="folder of recorded motions to train on")
     evaluate.add_argument("--test", required=True, help="folder of recorded motions to test on (the same folder holds out every fourth)")

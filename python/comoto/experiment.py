@@ -1,0 +1,161 @@
+"""The paper's experiment: for every scenario and person, observe one second, predict, plan with
+CoMOTO and the four baselines, and measure each on the ground-truth motion (ALGORITHMS.md 8)."""
+
+import json
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import baselines, metrics
+from .human import ReachPredictor, Skeleton, load_recorded, synthetic
+from .human._recorded import get_data_home
+from .planner import Planner, Weights
+from .prediction import HumanPrediction
+from .robot import Robot
+
+#: Joint limits of the paper's runs: its start breaks the iiwa description's limits on a4 and a6.
+PAPER_LIMITS = (np.full(7, -2 * np.pi), np.full(7, 2 * np.pi))
+#: Waypoint-to-goal tolerance for "goal reached" (rad).
+GOAL_TOLERANCE = 1e-3
+N_OBSERVED = 100
+TEST_TRAJECTORIES = (120, 124, 144, 204, 240)
+
+#: Weight profiles (ALGORITHMS.md 12): the authors' weights with the authors' legibility form, and
+#: comoto's default (Dragan's normalized legibility).
+PROFILES = {
+    "default": (Weights(), "dragan"),
+    "paper": (Weights(), "comoto_code"),
+}
+
+
+def _body_points(robot):
+    """The robot points of the CoMOTO paper for the metrics: (link, offset) pairs."""
+    offsets = {"link_1": 0.1575, "link_2": 0.0, "link_3": 0.2045, "link_4": 0.0, "link_5": 0.1845, "link_6": 0.0, "link_7": 0.081}
+    return [(link, np.array([0.0, 0.0, z])) for link, z in offsets.items()]
+
+
+@dataclass
+class MotionSource:
+    """Where people come from: recorded motions by trajectory number, or generated ones."""
+
+    kind: str  # "recorded" or "synthetic"
+    motions: dict  # trajectory number -> Motion
+    training: list = field(default_factory=list)
+    location: str = ""
+
+    @classmethod
+    def choose(cls, data=None, seed=0, n_train=100):
+        """Recorded motions from ``data``, else from the local cache if it holds them, else the
+        synthetic generator."""
+        folder = Path(data) if data else get_data_home() / "luo_berenson_reaching"
+        if data or (folder.is_dir() and any(folder.glob("*.csv"))):
+            motions, _ = load_recorded(folder)
+            by_number = {int(m.name.split("_")[-1]): m for m in motions if m.name.split("_")[-1].isdigit()}
+            training = [m for n, m in sorted(by_number.items()) if n not in TEST_TRAJECTORIES][:n_train]
+            return cls("recorded", by_number, training, str(folder))
+        generated = synthetic(n_train + len(TEST_TRAJECTORIES), seed=seed)
+        by_number = dict(zip(TEST_TRAJECTORIES, generated[n_train:]))
+        return cls("synthetic", by_number, generated[:n_train], f"synthetic generator, seed {seed}")
+
+    def motion(self, number):
+        if number not in self.motions:
+            raise KeyError(f"trajectory {number} is not in the {self.kind} data ({self.location})")
+        return self.motions[number]
+
+
+class Experiment:
+    """Everything shared by the trials of one run."""
+
+    def __init__(self, source, profile="default", seed=0):
+        if profile not in PROFILES:
+            raise ValueError(f"profile: expected one of {', '.join(PROFILES)}, got {profile!r}")
+        self.source, self.profile, self.seed = source, profile, seed
+        self.weights, legibility = PROFILES[profile]
+        self.robot = Robot.iiwa14()
+        self.points = _body_points(self.robot)
+        self.planner = Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=legibility, weights=self.weights)
+        self.legibility = {mode: Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=mode) for mode in ("dragan", "comoto_code")}
+        training = source.training + [m.still() for m in source.training]
+        self.predictor = ReachPredictor(random_state=seed).fit(training)
+
+    def config(self):
+        return {"profile": self.profile, "seed": self.seed, "weights": self.weights.as_dict(), "data_source": self.source.location,
+                "timesteps": self.planner.timesteps, "dt": self.planner.dt, "n_observed": N_OBSERVED}
+
+    def trial(self, scenario, spec):
+        """Metrics of every approach of ``scenario`` against the person ``spec``, and the
+        separation over time of each: ``({approach: {metric: value}}, {approach: array})``."""
+        motion = self.source.motion(spec.trajectory)
+        if scenario.human_kind == "still":
+            motion = motion.still()
+        skeleton = Skeleton(world_offset=tuple(spec.world_offset))
+        truth = scenario.to_base(skeleton.extend_means(motion.joints))
+        predicted = self.predictor.set_params(skeleton=skeleton).predict(motion.frames[:N_OBSERVED], self.planner.timesteps, self.planner.dt)
+        human = HumanPrediction(predicted.times, scenario.to_base(predicted.means), predicted.covariances)
+        target = scenario.to_base(scenario.target_object)
+        ee_goals = np.array([self.robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
+        start, goal = scenario.start, scenario.goal
+        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:])
+
+        results, times = {}, {}
+        nominal = self.planner.nominal(start, goal)
+        results["nominal"] = (nominal.trajectory, nominal.solve_time, nominal.status)
+        plan = lambda h, w: self.planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
+        for name, run in (("comoto", lambda: plan(human, self.weights)),
+                          ("legible", lambda: plan(human, baselines.LEGIBLE_WEIGHTS)),
+                          ("dist-vis", lambda: plan(baselines.frozen(human), baselines.dist_vis_weights(self.weights)))):
+            if name in scenario.approaches:
+                r = run()
+                results[name] = (r.trajectory, r.solve_time, r.status)
+        if "speed-adjusted" in scenario.approaches:
+            started = time.perf_counter()
+            trajectory, _ = baselines.speed_adjusted(self.robot, self.points, nominal.trajectory, ground_truth)
+            results["speed-adjusted"] = (trajectory, time.perf_counter() - started + nominal.solve_time, "Simulated")
+
+        _, ee_nominal = metrics.body_points(self.robot, self.points, nominal.trajectory)
+        out, separations = {}, {}
+        for name in scenario.approaches:
+            trajectory, plan_time, status = results[name]
+            m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, trajectory, ground_truth, target)
+            _, ee = metrics.body_points(self.robot, self.points, trajectory)
+            evaluate = lambda mode, w: self.legibility[mode].evaluate(trajectory, human, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
+            m["leg"] = 100.0 * (1.0 - evaluate("dragan", Weights(distance=None, visibility=None, nominal=None, smoothness=None))["legibility"])
+            m["leg_cc"] = 100.0 * (1.0 - evaluate("comoto_code", Weights(distance=None, visibility=None, nominal=None, smoothness=None))["legibility"])
+            if name == "nominal":
+                m["nom"] = m["nom_sq"] = float("nan")
+            else:
+                m["nom"] = metrics.nominal_deviation(ee, ee_nominal)
+                m["nom_sq"] = evaluate("dragan", Weights(distance=None, visibility=None, legibility=None, smoothness=None))["nominal"]
+            m["goal_reached"] = float(np.abs(trajectory[-1] - goal).max() < GOAL_TOLERANCE)
+            m["plan_time"] = plan_time
+            m["status"] = status
+            out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k == "status"}
+        return out, separations
+
+
+def run(experiment, scenarios, out_dir, progress=print):
+    """Run every trial, writing ``results.json`` after each, and return the results. A failed trial
+    is recorded with its reason and the run goes on."""
+    out_dir = Path(out_dir)
+    results = {"config": experiment.config(), "data": experiment.source.kind, "trials": [], "failures": []}
+    separations = {}
+    total = sum(len(s.humans) for s in scenarios)
+    done = 0
+    for scenario in scenarios:
+        for spec in scenario.humans:
+            done += 1
+            started = time.perf_counter()
+            try:
+                trial, separation = experiment.trial(scenario, spec)
+                results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "approaches": trial})
+                separations.setdefault(scenario.name, []).append(separation)
+                progress(f"[{done}/{total}] {scenario.name}, person {spec.trajectory}: {time.perf_counter() - started:.1f} s")
+            except Exception as error:  # a failed trial is data, not the end of the run
+                results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "reason": f"{type(error).__name__}: {error}",
+                                            "traceback": traceback.format_exc(limit=3)})
+                progress(f"[{done}/{total}] {scenario.name}, person {spec.trajectory}: FAILED ({error})")
+            (out_dir / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    return results, separations

@@ -1,0 +1,84 @@
+"""The paper's metrics on ground-truth human motion (ALGORITHMS.md section 7), in the robot's base
+frame. The human moves at 100 Hz; the robot follows a cubic spline through its waypoints, one
+waypoint per 0.1 s, held at the last one."""
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+#: Human segments (skeleton joint pairs), spheres per segment, and radius (m) of the sphere model.
+HUMAN_SEGMENTS = ((0, 1), (1, 2), (2, 3), (0, 4), (4, 5), (4, 6), (4, 7), (7, 8), (8, 9), (9, 10))
+HUMAN_SPHERES = (20, 20, 10, 20, 10, 20, 20, 20, 20, 10)
+HUMAN_RADII = tuple(0.20 if pair == (4, 5) else 0.10 for pair in HUMAN_SEGMENTS)
+ROBOT_SPHERES, ROBOT_RADIUS = 20, 0.15
+DST_THRESHOLD_M = 0.20
+VIS_THRESHOLD_RAD = np.deg2rad(80.0)
+MIN_SAMPLES = 200
+HUMAN_HZ, WAYPOINT_S = 100.0, 0.1
+
+
+def _spheres(points, pairs, counts):
+    """Sphere centres along segments: a + i (b - a) / n, i = 0..n-1, for points (..., P, 3)."""
+    centres = [points[..., a, None, :] + (np.arange(n)[:, None] / n) * (points[..., b, None, :] - points[..., a, None, :])
+               for (a, b), n in zip(pairs, counts)]
+    return np.concatenate(centres, axis=-2)
+
+
+def separation(human, robot_points):
+    """Separation distance of the sphere models per sample: human skeletons (K, 11, 3) and robot
+    body points (K, 7, 3) -> (K,); negative when spheres overlap."""
+    human_centres = _spheres(human, HUMAN_SEGMENTS, HUMAN_SPHERES)
+    human_radii = np.repeat(HUMAN_RADII, HUMAN_SPHERES)
+    robot_pairs = tuple((i, i + 1) for i in range(robot_points.shape[1] - 1))
+    robot_centres = _spheres(robot_points, robot_pairs, (ROBOT_SPHERES,) * len(robot_pairs))
+    gaps = np.linalg.norm(human_centres[:, :, None] - robot_centres[:, None], axis=-1) - human_radii[None, :, None] - ROBOT_RADIUS
+    return gaps.min(axis=(1, 2))
+
+
+def pad_human(frames, n=MIN_SAMPLES):
+    """Ground-truth skeletons after the observation, padded with the last to at least ``n``."""
+    frames = np.asarray(frames, dtype=float)
+    if len(frames) >= n:
+        return frames
+    return np.concatenate([frames, np.repeat(frames[-1:], n - len(frames), axis=0)])
+
+
+def robot_timeline(trajectory, n_samples):
+    """Joint values at every human sample: the cubic spline of the waypoints in waypoint index,
+    at sample k / 10, held at the last waypoint."""
+    trajectory = np.asarray(trajectory, dtype=float)
+    spline = CubicSpline(np.arange(len(trajectory)), trajectory, axis=0)
+    s = np.minimum(np.arange(n_samples) * (HUMAN_HZ ** -1) / WAYPOINT_S, len(trajectory) - 1)
+    return spline(s)
+
+
+def body_points(robot, points, q):
+    """Robot body points (len(q), P, 3) and end effector (len(q), 3) for configurations q."""
+    body, ee = [], []
+    for qk in q:
+        frames = robot.fk(qk)
+        body.append([frames[link][:3, :3] @ offset + frames[link][:3, 3] for link, offset in points])
+        ee.append(frames[robot.link_names[-1]][:3, 3])
+    return np.array(body), np.array(ee)
+
+
+def angles(target, head, ee):
+    """Angle between the gaze (head to target) and the direction from the head to the end effector."""
+    u, v = target - head, ee - head
+    cos = np.sum(u * v, axis=-1) / (np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1))
+    return np.arccos(np.clip(cos, -1, 1))
+
+
+def trajectory_metrics(robot, points, trajectory, human, target, head_index=5):
+    """Dst (%), Vis (%), the minimum separation (m) and the separation over time of a trajectory
+    against ground-truth skeletons ``human`` (K, 11, 3) at 100 Hz."""
+    q = robot_timeline(trajectory, len(human))
+    body, ee = body_points(robot, points, q)
+    d = separation(human, body)
+    visible = angles(target, human[:, head_index], ee) < VIS_THRESHOLD_RAD
+    return {"dst": 100.0 * np.mean(d > DST_THRESHOLD_M), "vis": 100.0 * np.mean(visible), "min_sep": float(d.min())}, d
+
+
+def nominal_deviation(ee, ee_nominal):
+    """Sum over waypoints of the end-effector distance to the nominal (m); its squared form is
+    the core's nominal cost."""
+    return float(np.linalg.norm(np.asarray(ee) - np.asarray(ee_nominal), axis=1).sum())

@@ -1,0 +1,68 @@
+"""Pictures of the results: a radar plot per scenario like the paper's Figure 3, and the
+separation distance over time of every approach."""
+
+import numpy as np
+
+from .report import APPROACH_NAMES
+
+RADAR_METRICS = (("dst", "Dst %", False), ("vis", "Vis %", False), ("leg", "Leg", False), ("nom", "Nom (inverted)", True))
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def radar(path, scenario, summary):
+    """Each approach's mean on every metric, scaled to the best approach (Nom inverted: closest to
+    the nominal is best)."""
+    plt = _pyplot()
+    approaches = [a for a in APPROACH_NAMES if a in summary]
+    angles = np.linspace(0, 2 * np.pi, len(RADAR_METRICS), endpoint=False)
+    fig, ax = plt.subplots(figsize=(5, 5), subplot_kw={"polar": True})
+    for approach in approaches:
+        values = []
+        for metric, _, inverted in RADAR_METRICS:
+            means = np.array([summary[a][metric]["mean"] for a in approaches], dtype=float)
+            mean = summary[approach][metric]["mean"]
+            finite = means[np.isfinite(means)]
+            if not np.isfinite(mean) or finite.size == 0:
+                values.append(0.0)
+            elif inverted:
+                values.append(float(finite.min() / mean) if mean > 0 else 1.0)
+            else:
+                values.append(float(mean / finite.max()) if finite.max() > 0 else 0.0)
+        ax.plot(np.append(angles, angles[0]), values + values[:1], label=APPROACH_NAMES[approach])
+    ax.set_xticks(angles)
+    ax.set_xticklabels([label for _, label, _ in RADAR_METRICS])
+    ax.set_ylim(0, 1.05)
+    ax.set_title(scenario)
+    ax.legend(loc="lower left", bbox_to_anchor=(0.9, 0.9), fontsize=8)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def separation(path, scenario, separations, dst_threshold=0.20):
+    """Separation distance over time, mean over the people (shaded: min to max), per approach."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for approach in APPROACH_NAMES:
+        curves = [s[approach] for s in separations if approach in s]
+        if not curves:
+            continue
+        n = min(len(c) for c in curves)
+        stack = np.array([c[:n] for c in curves])
+        t = np.arange(n) / 100.0
+        ax.plot(t, stack.mean(axis=0), label=APPROACH_NAMES[approach])
+        ax.fill_between(t, stack.min(axis=0), stack.max(axis=0), alpha=0.12)
+    ax.axhline(dst_threshold, color="grey", linestyle="--", linewidth=1, label="Dst threshold")
+    ax.set_xlabel("time after the observation (s)")
+    ax.set_ylabel("separation distance (m)")
+    ax.set_title(scenario)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)

@@ -1,0 +1,85 @@
+"""The results table in the layout of the paper's Table I (mean +- SD over the people, the best in
+bold, significance marks), for the terminal, Markdown and CSV."""
+
+import csv
+import math
+
+from .stats import HIGHER_IS_BETTER
+
+APPROACH_NAMES = {"comoto": "CoMOTO", "nominal": "Nominal", "speed-adjusted": "Speed-Adj", "legible": "Legible", "dist-vis": "Dist+Vis"}
+COLUMNS = (("dst", "Dst %"), ("vis", "Vis %"), ("leg", "Leg"), ("leg_cc", "Leg (code)"), ("nom", "Nom (m)"),
+           ("min_sep", "min sep (m)"), ("goal_reached", "goal"), ("plan_time", "plan (ms)"))
+
+
+def _cell(stat, metric):
+    mean, sd = stat["mean"], stat["sd"]
+    if mean is None or math.isnan(mean):
+        return "n/a"
+    if metric == "plan_time":
+        return f"{mean * 1e3:.1f} ± {sd * 1e3:.1f}"
+    if metric == "goal_reached":
+        return f"{mean * 100:.0f} %"
+    digits = 3 if metric == "min_sep" else 1
+    return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+
+
+def _best(summary, scenario, metric):
+    means = {a: m[metric]["mean"] for a, m in summary[scenario].items() if metric in m and not math.isnan(m[metric]["mean"])}
+    if not means or metric in ("plan_time", "goal_reached"):
+        return None
+    pick = max if metric in HIGHER_IS_BETTER else min
+    return pick(means, key=means.get)
+
+
+def rows(summary, stats):
+    """Table rows: ``(scenario, approach, [(text, is_best)])``."""
+    out = []
+    for scenario, approaches in summary.items():
+        for approach in APPROACH_NAMES:
+            if approach not in approaches:
+                continue
+            cells = []
+            for metric, _ in COLUMNS:
+                if metric not in approaches[approach]:
+                    cells.append(("", False))
+                    continue
+                text = _cell(approaches[approach][metric], metric)
+                test = stats.get(scenario, {}).get(metric, {})
+                if test.get("best") == approach and test.get("mark"):
+                    text += f" ({test['mark']})"
+                cells.append((text, _best(summary, scenario, metric) == approach))
+            out.append((scenario, APPROACH_NAMES[approach], cells))
+    return out
+
+
+def terminal(summary, stats, bold=True):
+    table = rows(summary, stats)
+    header = ["scenario", "approach"] + [name for _, name in COLUMNS]
+    widths = [max(len(h), *(len(r[i]) if i < 2 else len(r[2][i - 2][0]) for r in table)) for i, h in enumerate(header)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths))]
+    last = None
+    for scenario, approach, cells in table:
+        parts = [(scenario if scenario != last else "").ljust(widths[0]), approach.ljust(widths[1])]
+        for (text, best), w in zip(cells, widths[2:]):
+            padded = text.ljust(w)
+            parts.append(f"\033[1m{padded}\033[0m" if best and bold else padded)
+        lines.append("  ".join(parts))
+        last = scenario
+    return "\n".join(lines)
+
+
+def markdown(summary, stats):
+    lines = ["| scenario | approach | " + " | ".join(name for _, name in COLUMNS) + " |", "|---" * (2 + len(COLUMNS)) + "|"]
+    for scenario, approach, cells in rows(summary, stats):
+        lines.append(f"| {scenario} | {approach} | " + " | ".join(f"**{t}**" if best else t for t, best in cells) + " |")
+    return "\n".join(lines) + "\n\n(*) / (**): better than every other approach, Tukey HSD p < 0.05 / 0.01 after a significant repeated-measures ANOVA.\n"
+
+
+def write_csv(path, summary):
+    with open(path, "w", newline="") as out:
+        writer = csv.writer(out)
+        writer.writerow(["scenario", "approach", "metric", "mean", "sd", "values"])
+        for scenario, approaches in summary.items():
+            for approach, metrics in approaches.items():
+                for metric, stat in metrics.items():
+                    writer.writerow([scenario, approach, metric, stat["mean"], stat["sd"], " ".join(f"{v:.6g}" for v in stat["values"])])
