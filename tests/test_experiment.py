@@ -1,0 +1,140 @@
+"""The experiment: scenario files, metrics on hand-computed cases, the baselines on cases whose
+answer is known, and `comoto evaluate` end to end."""
+
+import json
+
+import numpy as np
+import pytest
+
+import comoto
+from comoto import baselines, metrics
+from comoto.cli import main
+from comoto.scenarios import SCENARIO_DIR, Scenario, ScenarioError, paper_scenarios
+from conftest import PAPER_LIMITS, Q_FAR, Q_START, reaching_person
+
+SCENARIO = (SCENARIO_DIR / "reaching-far.toml").read_text()
+
+
+def test_paper_scenarios_load():
+    names = [s.name for s in paper_scenarios()]
+    assert names == ["stationary", "reaching-far", "reaching-near"]
+    near = Scenario.load(SCENARIO_DIR / "reaching-near.toml")
+    np.testing.assert_allclose(near.goal, near.goals["near"])
+    assert [h.trajectory for h in near.humans] == [120, 124, 144, 204, 240]
+    np.testing.assert_allclose(near.to_base([0.0, 0.2, 0.83]), [0.5, 0.2, 0.08])
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda s: s.replace('goal = "far"\n', ""), "missing field 'goal'"),
+        (lambda s: s.replace("robot_base = [-0.5, 0.0, 0.75]\n", ""), "missing field 'robot_base'"),
+        (lambda s: s.replace("world_offset = [-1.5, -0.4, 0.1]\n", "", 1), r"missing field 'humans\[0\].world_offset'"),
+        (lambda s: 'approaches = ["comoto", "teleport"]\n' + s, "unknown approache? 'teleport'"),
+        (lambda s: 'metrics = ["dst", "fun"]\n' + s, "unknown metric 'fun'"),
+        (lambda s: s.replace('goal = "far"', 'goal = "moon"'), "goal 'moon' is not one of the goals"),
+        (lambda s: s.replace("start = [", "start = [1.0, "), "'start' must hold 7 finite numbers"),
+    ],
+)
+def test_bad_scenario_files_name_the_field(tmp_path, edit, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(edit(SCENARIO))
+    with pytest.raises(ScenarioError, match=message):
+        Scenario.load(path)
+
+
+def test_separation_of_known_sphere_models():
+    # Every human joint at the origin: the largest sphere is the neck-head one (0.20 m).
+    human = np.zeros((1, 11, 3))
+    robot = np.stack([np.array([1.0, 0.0, z]) for z in np.linspace(0, 0.6, 7)])[None]
+    assert metrics.separation(human, robot)[0] == pytest.approx(1.0 - 0.20 - 0.15)
+    # Moving the person's head 0.5 m towards the robot brings the neck-head spheres closer.
+    human[0, 5] = [0.5, 0.0, 0.0]
+    # The neck-head segment's spheres sit at 0, 0.05, ..., 0.45 m: the nearest is 0.55 m away.
+    assert metrics.separation(human, robot)[0] == pytest.approx(0.55 - 0.20 - 0.15)
+
+
+def test_visibility_angle_and_dst_percentages():
+    head = np.array([[0.0, 0.0, 1.0]])
+    target = np.array([1.0, 0.0, 1.0])
+    for degrees in (10, 45, 79, 81, 120):
+        a = np.deg2rad(degrees)
+        ee = head + [[np.cos(a), np.sin(a), 0.0]]
+        assert metrics.angles(target, head, ee)[0] == pytest.approx(a)
+    d = np.array([0.1, 0.3, 0.25, 0.19])
+    assert 100.0 * np.mean(d > metrics.DST_THRESHOLD_M) == 50.0
+
+
+def test_robot_timeline_follows_the_waypoints_and_holds_the_last():
+    trajectory = np.linspace(0, 1, 20)[:, None] * np.ones(7)
+    q = metrics.robot_timeline(trajectory, 250)
+    np.testing.assert_allclose(q[::10][:20], trajectory, atol=1e-12)
+    np.testing.assert_allclose(q[190:], np.ones((60, 7)))
+
+
+@pytest.fixture(scope="module")
+def iiwa_points():
+    robot = comoto.Robot.iiwa14()
+    offsets = [0.1575, 0.0, 0.2045, 0.0, 0.1845, 0.0, 0.081]
+    return robot, [(f"link_{i + 1}", np.array([0, 0, z])) for i, z in enumerate(offsets)]
+
+
+def test_speed_adjusted_runs_at_full_speed_when_far_and_stops_in_the_way(iiwa_points):
+    robot, points = iiwa_points
+    nominal = np.linspace(Q_START, Q_FAR, 20)
+    far = np.full((200, 11, 3), 100.0)
+    trajectory, reached = baselines.speed_adjusted(robot, points, nominal, far)
+    assert reached
+    np.testing.assert_allclose(trajectory, nominal, atol=1e-9)
+    # A person standing on the robot's body at the start: it never moves.
+    frames = robot.fk(Q_START)
+    in_the_way = np.repeat(frames["link_4"][:3, 3][None, None], 11, axis=1).repeat(200, axis=0)
+    trajectory, reached = baselines.speed_adjusted(robot, points, nominal, in_the_way)
+    assert not reached
+    np.testing.assert_allclose(trajectory, np.repeat(Q_START[None], 20, axis=0), atol=1e-9)
+    assert baselines.speed_fraction(0.05) == 0.0 and baselines.speed_fraction(0.2) == 1.0
+    assert 0 < baselines.speed_fraction(0.1) < 1
+
+
+def test_legible_ignores_the_person_and_dist_vis_ignores_motion_after_the_observation():
+    planner = comoto.Planner(comoto.Robot.iiwa14(), joint_limits=PAPER_LIMITS)
+    target, goals = [0.5, 0.2, 0.08], [[0.478, 0.0, 0.07]]
+    a, b = reaching_person(), reaching_person()
+    b = comoto.HumanPrediction(b.times, b.means + 0.3, b.covariances * 2)
+    legible = [planner.plan(Q_START, Q_FAR, h, target_object=target, candidate_goals=goals, weights=baselines.LEGIBLE_WEIGHTS).trajectory for h in (a, b)]
+    np.testing.assert_array_equal(*legible)
+    # Same first sample, different future: the frozen person is the same.
+    later = a.means.copy()
+    later[1:] += 0.4
+    c = comoto.HumanPrediction(a.times, later, a.covariances)
+    weights = baselines.dist_vis_weights(comoto.Weights())
+    dist_vis = [planner.plan(Q_START, Q_FAR, baselines.frozen(h), target_object=target, candidate_goals=goals, weights=weights).trajectory for h in (a, c)]
+    np.testing.assert_array_equal(*dist_vis)
+
+
+def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
+    scenario = tmp_path / "two.toml"
+    text = SCENARIO.replace('name = "reaching-far"', 'name = "two"')
+    head, _, _ = text.partition("[[humans]]")
+    # Two people: one the synthetic data has, and trajectory 7, which it does not (a failed trial).
+    scenario.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\n"
+                        "[[humans]]\ntrajectory = 124\nworld_offset = [-1.5, -0.5, 0.1]\n"
+                        "[[humans]]\ntrajectory = 7\nworld_offset = [-1.5, -0.5, 0.0]\n")
+    out = tmp_path / "results"
+    assert main(["evaluate", "--scenario", str(scenario), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "people: synthetic" in printed and "CoMOTO" in printed
+    results = json.loads((out / "results.json").read_text())
+    assert results["data"] == "synthetic"
+    assert set(results["scenarios"]["two"]) == {"comoto", "nominal", "speed-adjusted", "legible", "dist-vis"}
+    comoto_dst = results["scenarios"]["two"]["comoto"]["dst"]
+    assert len(comoto_dst["values"]) == 2 and comoto_dst["sd"] == pytest.approx(np.std(comoto_dst["values"]))
+    assert results["scenarios"]["two"]["nominal"]["goal_reached"]["mean"] == 1.0
+    assert [f["human"] for f in results["failures"]] == [7] and "trajectory 7" in results["failures"][0]["reason"]
+    assert set(results["stats"]["two"]) == {"dst", "vis", "leg", "leg_cc", "nom"}
+    for name in ("table.md", "table.csv", "radar_two.png", "separation_two.png"):
+        assert (out / name).stat().st_size > 0
+    # An existing output folder is kept unless --force.
+    assert main(["evaluate", "--scenario", str(scenario), "--out", str(out)]) == 2
+    assert "pass --force" in capsys.readouterr().err
