@@ -107,7 +107,7 @@ def test_legible_ignores_the_person_and_dist_vis_ignores_motion_after_the_observ
     later = a.means.copy()
     later[1:] += 0.4
     c = comoto.HumanPrediction(a.times, later, a.covariances)
-    weights = baselines.dist_vis_weights(comoto.Weights())
+    weights = baselines.DIST_VIS_WEIGHTS
     dist_vis = [planner.plan(Q_START, Q_FAR, baselines.frozen(h), target_object=target, candidate_goals=goals, weights=weights).trajectory for h in (a, c)]
     np.testing.assert_array_equal(*dist_vis)
 
@@ -138,3 +138,15 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     # An existing output folder is kept unless --force.
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out)]) == 2
     assert "pass --force" in capsys.readouterr().err
+
+
+def test_table_bolds_the_best_and_no_one_when_all_tie():
+    from comoto import report
+
+    def stat(v):
+        return {"mean": v, "sd": 0.0, "values": [v]}
+
+    summary = {"s": {"comoto": {"dst": stat(90.0), "vis": stat(100.0)}, "nominal": {"dst": stat(80.0), "vis": stat(100.0)}}}
+    table = report.markdown(summary, {})
+    assert "| s | CoMOTO | **90.0 ± 0.0** | 100.0 ± 0.0 |" in table
+    assert "| s | Nominal | 80.0 ± 0.0 | 100.0 ± 0.0 |" in table

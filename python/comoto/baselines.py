@@ -53,8 +53,8 @@ def frozen(prediction):
                            np.repeat(prediction.covariances[:1], n, axis=0), prediction.joint_names)
 
 
-def dist_vis_weights(weights):
-    """Dist+Vis: CoMOTO's distance and visibility terms with its smoothness and a path-length
-    regularizer, without legibility or the nominal."""
-    return Weights(distance=weights.distance, visibility=weights.visibility, legibility=None, nominal=None,
-                   smoothness=weights.smoothness, path_length=1.0, joint_velocity=None)
+#: Dist+Vis (Mainprice et al.) with the CoMOTO authors' weights: distance 20, visibility 1.5 (the
+#: plain gaze angle: plan with ``visibility_scale="none"``), smoothing (accelerations) 10 and an
+#: end-effector path-length regularizer 1, on CoMOTO's own distance and visibility terms over
+#: every joint of the frozen skeleton (ALGORITHMS.md 6.4).
+DIST_VIS_WEIGHTS = Weights(distance=20.0, visibility=1.5, legibility=None, nominal=None, smoothness=10.0, path_length=1.0, joint_velocity=None)

@@ -78,6 +78,8 @@ class Experiment:
         self.points = _body_points(self.robot)
         self.planner = Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=legibility, weights=self.weights)
         self.legibility = {mode: Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=mode) for mode in ("dragan", "comoto_code")}
+        # Mainprice's visibility cost is the plain gaze angle.
+        self.dist_vis = Planner(self.robot, joint_limits=PAPER_LIMITS, visibility_scale="none", weights=baselines.DIST_VIS_WEIGHTS)
         training = source.training + [m.still() for m in source.training]
         self.predictor = ReachPredictor(random_state=seed).fit(training)
 
@@ -103,10 +105,12 @@ class Experiment:
         results, times = {}, {}
         nominal = self.planner.nominal(start, goal)
         results["nominal"] = (nominal.trajectory, nominal.solve_time, nominal.status)
-        plan = lambda h, w: self.planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
-        for name, run in (("comoto", lambda: plan(human, self.weights)),
-                          ("legible", lambda: plan(human, baselines.LEGIBLE_WEIGHTS)),
-                          ("dist-vis", lambda: plan(baselines.frozen(human), baselines.dist_vis_weights(self.weights)))):
+        def plan(planner, h, w):
+            return planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
+
+        for name, run in (("comoto", lambda: plan(self.planner, human, self.weights)),
+                          ("legible", lambda: plan(self.planner, human, baselines.LEGIBLE_WEIGHTS)),
+                          ("dist-vis", lambda: plan(self.dist_vis, baselines.frozen(human), baselines.DIST_VIS_WEIGHTS))):
             if name in scenario.approaches:
                 r = run()
                 results[name] = (r.trajectory, r.solve_time, r.status)

@@ -24,11 +24,13 @@ def _cell(stat, metric):
 
 
 def _best(summary, scenario, metric):
+    """The approaches with the best mean (all of them when tied)."""
     means = {a: m[metric]["mean"] for a, m in summary[scenario].items() if metric in m and not math.isnan(m[metric]["mean"])}
     if not means or metric in ("plan_time", "goal_reached"):
-        return None
-    pick = max if metric in HIGHER_IS_BETTER else min
-    return pick(means, key=means.get)
+        return set()
+    best = (max if metric in HIGHER_IS_BETTER else min)(means.values())
+    tied = {a for a, v in means.items() if abs(v - best) <= 1e-9 * max(1.0, abs(best))}
+    return set() if len(tied) == len(means) else tied
 
 
 def rows(summary, stats):
@@ -39,6 +41,7 @@ def rows(summary, stats):
             if approach not in approaches:
                 continue
             cells = []
+            best = {metric: _best(summary, scenario, metric) for metric, _ in COLUMNS}
             for metric, _ in COLUMNS:
                 if metric not in approaches[approach]:
                     cells.append(("", False))
@@ -47,7 +50,7 @@ def rows(summary, stats):
                 test = stats.get(scenario, {}).get(metric, {})
                 if test.get("best") == approach and test.get("mark"):
                     text += f" ({test['mark']})"
-                cells.append((text, _best(summary, scenario, metric) == approach))
+                cells.append((text, approach in best[metric]))
             out.append((scenario, APPROACH_NAMES[approach], cells))
     return out
 
