@@ -138,6 +138,12 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     # An existing output folder is kept unless --force.
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out)]) == 2
     assert "pass --force" in capsys.readouterr().err
+    # Parallel trials give the same results.
+    assert main(["evaluate", "--scenario", str(scenario), "--out", str(tmp_path / "parallel"), "--jobs", "2"]) == 0
+    parallel = json.loads((tmp_path / "parallel" / "results.json").read_text())
+    for approach, values in results["scenarios"]["two"].items():
+        for metric in ("dst", "vis", "leg", "nom", "min_sep"):
+            np.testing.assert_allclose(parallel["scenarios"]["two"][approach][metric]["values"], values[metric]["values"])
 
 
 def test_table_bolds_the_best_and_no_one_when_all_tie():

@@ -86,7 +86,7 @@ def _evaluate(args):
     source = experiment.MotionSource.choose(args.data, seed=args.seed)
     print(f"people: {source.kind} ({source.location}); profile: {args.profile}; fitting the motion predictor...")
     run = experiment.Experiment(source, profile=args.profile, seed=args.seed)
-    results, separations = experiment.run(run, scenarios, out)
+    results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
     summary = stats.summarize(results["trials"])
     results["scenarios"] = summary
     results["stats"] = stats.statistics(results["trials"], [s.name for s in scenarios])
@@ -118,6 +118,7 @@ def main(argv=None):
     run.add_argument("--scenario", action="append", help="a scenario name or TOML file (repeatable; default: the paper's three)")
     run.add_argument("--profile", choices=["default", "paper"], default="default", help="weight profile (default: default)")
     run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--jobs", type=int, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")
     run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
     run.set_defaults(run=_evaluate)

@@ -3,7 +3,6 @@ CoMOTO and the four baselines, and measure each on the ground-truth motion (ALGO
 
 import json
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -140,26 +139,56 @@ class Experiment:
         return out, separations
 
 
-def run(experiment, scenarios, out_dir, progress=print):
-    """Run every trial, writing ``results.json`` after each, and return the results. A failed trial
-    is recorded with its reason and the run goes on."""
+#: The experiment that forked worker processes run trials of (set before the pool starts).
+_SHARED = None
+
+
+def _trial(scenario, spec):
+    return _SHARED.trial(scenario, spec)
+
+
+def run(experiment, scenarios, out_dir, jobs=1, progress=print):
+    """Run every trial (in ``jobs`` processes), writing ``results.json`` as each finishes, and
+    return the results. A trial that fails, or whose planner does not succeed, is recorded with its
+    reason and the run goes on."""
+    global _SHARED
     out_dir = Path(out_dir)
     results = {"config": experiment.config(), "data": experiment.source.kind, "trials": [], "failures": []}
     separations = {}
-    total = sum(len(s.humans) for s in scenarios)
-    done = 0
-    for scenario in scenarios:
-        for spec in scenario.humans:
-            done += 1
-            started = time.perf_counter()
-            try:
-                trial, separation = experiment.trial(scenario, spec)
-                results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "approaches": trial})
-                separations.setdefault(scenario.name, []).append(separation)
-                progress(f"[{done}/{total}] {scenario.name}, person {spec.trajectory}: {time.perf_counter() - started:.1f} s")
-            except Exception as error:  # a failed trial is data, not the end of the run
-                results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "reason": f"{type(error).__name__}: {error}",
-                                            "traceback": traceback.format_exc(limit=3)})
-                progress(f"[{done}/{total}] {scenario.name}, person {spec.trajectory}: FAILED ({error})")
-            (out_dir / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    tasks = [(scenario, spec) for scenario in scenarios for spec in scenario.humans]
+    started = time.perf_counter()
+
+    def record(done, scenario, spec, outcome):
+        label = f"[{done}/{len(tasks)}] {scenario.name}, person {spec.trajectory}"
+        try:
+            trial, separation = outcome()
+        except Exception as error:  # a failed trial is data, not the end of the run
+            results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "reason": f"{type(error).__name__}: {error}"})
+            progress(f"{label}: FAILED ({error})")
+        else:
+            results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "approaches": trial})
+            separations.setdefault(scenario.name, []).append(separation)
+            for approach, values in trial.items():
+                if values["status"] not in ("Converged", "Simulated"):
+                    results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "approach": approach,
+                                                "reason": f"planner status {values['status']} (metrics kept)"})
+            progress(f"{label}: done ({time.perf_counter() - started:.0f} s)")
+        (out_dir / "results.json").write_text(json.dumps(results, indent=1, default=float))
+
+    if jobs <= 1:
+        for done, (scenario, spec) in enumerate(tasks, start=1):
+            record(done, scenario, spec, lambda: experiment.trial(scenario, spec))
+    else:
+        import concurrent.futures
+        import multiprocessing
+
+        _SHARED = experiment
+        with concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+            futures = {pool.submit(_trial, scenario, spec): (scenario, spec) for scenario, spec in tasks}
+            for done, future in enumerate(concurrent.futures.as_completed(futures), start=1):
+                scenario, spec = futures[future]
+                record(done, scenario, spec, future.result)
+        _SHARED = None
+        order = {(s.name, h.trajectory): i for i, (s, h) in enumerate(tasks)}
+        results["trials"].sort(key=lambda t: order[(t["scenario"], t["human"])])
     return results, separations
