@@ -70,14 +70,15 @@ class TrajOpt:
         composite = TrajOptDefaultCompositeProfile()
         composite.smooth_velocities, composite.velocity_coeff = True, np.ones(7)
         composite.smooth_accelerations = composite.smooth_jerks = composite.avoid_singularity = False
-        composite.collision_cost_config.enabled = False
-        constraint = composite.collision_constraint_config
-        constraint.enabled = True
-        constraint.contact_manager_config.default_margin = D_SAFE
-        constraint.collision_margin_buffer = 0.02
-        constraint.collision_check_config.type = CollisionEvaluatorType.LVS_DISCRETE
-        constraint.collision_check_config.longest_valid_segment_length = 0.05
-        constraint.collision_coeff_data.setDefaultCollisionCoeff(20.0)
+        # As Tesseract's examples, a hard constraint and a soft cost, both checked continuously
+        # between waypoints; both at comoto's margin, so that the two aim at the same clearance.
+        for config, margin, coeff in ((composite.collision_constraint_config, D_SAFE, 10.0), (composite.collision_cost_config, D_SAFE, 50.0)):
+            config.enabled = True
+            config.contact_manager_config.default_margin = margin
+            config.collision_margin_buffer = 0.01
+            config.collision_check_config.type = CollisionEvaluatorType.LVS_CONTINUOUS
+            config.collision_check_config.longest_valid_segment_length = 0.05
+            config.collision_coeff_data.setDefaultCollisionCoeff(coeff)
         plan = TrajOptDefaultPlanProfile()
         plan.joint_constraint_config.enabled = True
         plan.joint_cost_config.enabled = False
@@ -95,16 +96,19 @@ class TrajOpt:
             StateWaypoint, StateWaypointPoly_wrap_StateWaypoint)
         from tesseract_robotics.tesseract_common import ManipulatorInfo
         from tesseract_robotics.tesseract_motion_planners import PlannerRequest
+        from tesseract_robotics.tesseract_motion_planners_simple import generateInterpolatedProgram
 
         info = ManipulatorInfo()
         info.manipulator, info.tcp_frame, info.working_frame = "manipulator", "tool0", "base_link"
         program = CompositeInstruction("DEFAULT")
         program.setManipulatorInfo(info)
-        for q in np.linspace(Q_START, Q_FAR, n):
+        for q in (Q_START, Q_FAR):
             waypoint = StateWaypointPoly_wrap_StateWaypoint(StateWaypoint(JOINTS, q))
             program.appendMoveInstruction(MoveInstructionPoly_wrap_MoveInstruction(MoveInstruction(waypoint, MoveInstructionType_FREESPACE, "DEFAULT")))
+        # The joint-space straight line as seed: its intermediate states are free, the goal fixed.
+        seed = generateInterpolatedProgram(program, self.robot.env, 3.14, 1.0, 3.14, n - 1)
         request = PlannerRequest()
-        request.instructions, request.env, request.profiles = program, self.robot.env, self.profiles(max_iter)
+        request.instructions, request.env, request.profiles = seed, self.robot.env, self.profiles(max_iter)
         return request
 
     def plan(self, n, max_iter=100):
@@ -141,6 +145,7 @@ def main():
                         help="folder holding tesseract/support (the reference robot descriptions)")
     parser.add_argument("--runs", type=int, default=10)
     args = parser.parse_args()
+    args.reference = args.reference.resolve()
     with tempfile.TemporaryDirectory() as folder:
         urdf = wide_limits_urdf(args.reference, Path(folder))
         robot = comoto.Robot.from_urdf(urdf, tip_link="tool0")

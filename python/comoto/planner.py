@@ -91,7 +91,7 @@ class Planner:
     """
 
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits=None, d_safe=0.025,
-                 collision_substeps=3, legibility="dragan", visibility_scale="diag_norm", max_iter=None, trust_box_size=None):
+                 collision_substeps=5, legibility="dragan", visibility_scale="diag_norm", max_iter=None, trust_box_size=None):
         if not isinstance(timesteps, (int, np.integer)) or isinstance(timesteps, bool):
             raise InputError(f"timesteps: expected an integer, got {timesteps!r}")
         if joint_limits is None:

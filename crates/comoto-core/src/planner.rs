@@ -83,7 +83,7 @@ impl Default for PlannerSettings {
             limits: None,
             points: None,
             d_safe_m: 0.025,
-            collision_substeps: 3,
+            collision_substeps: 5,
             distance_epsilon: 1e-4,
             legibility: LegibilityMode::Dragan,
             visibility_scale: VisibilityScale::DiagonalNorm,

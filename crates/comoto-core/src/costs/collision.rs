@@ -3,9 +3,9 @@
 //! evenly spaced configurations between consecutive waypoints (joint-space interpolation), so that
 //! a step cannot tunnel through a thin obstacle. The signed distance is linearized through the
 //! witness point's Jacobian; between waypoints the linearization is split between the two
-//! neighbours by the interpolation fraction. Pairs whose bounding spheres are more than
-//! [`ACTIVATION_M`] beyond the margin are not queried: their hinge is flat (as TrajOpt ignores
-//! contacts beyond its buffer).
+//! neighbours by the interpolation fraction. Pairs more than [`ACTIVATION_M`] beyond the margin
+//! (by their bounding spheres, then exactly) are left out of the model (as TrajOpt ignores contacts beyond
+//! its buffer), which keeps the convex subproblem small.
 
 use std::sync::Arc;
 
@@ -16,9 +16,10 @@ use crate::geometry::Obstacle;
 use crate::trajectory::TrajectoryState;
 use crate::Robot;
 
-/// How far beyond `d_safe` a pair's bounding spheres must be for the pair to be left out of the
-/// convex model (m): more than a trust-box step can move a link.
-pub const ACTIVATION_M: f64 = 0.15;
+/// How far beyond `d_safe` a pair must be for it to be left out of the convex model (m). The
+/// model is rebuilt at every iteration, and a rejected step shrinks the trust box, so a pair that
+/// a step brings closer joins the model in time.
+pub const ACTIVATION_M: f64 = 0.05;
 
 /// The collision term.
 #[derive(Debug, Clone)]
@@ -107,17 +108,15 @@ impl Cost for Collision {
         let n = state.n_timesteps();
         let mut gradient = vec![0.0; dof];
         self.for_each(state, |sample, link, frames, obstacle| {
-            let bound = self.robot.distance_lower_bound(frames, link, obstacle).unwrap_or(f64::INFINITY);
-            let sd = if bound > self.d_safe + ACTIVATION_M { None } else { self.distance(frames, link, obstacle) };
-            let constant = sd.map_or(self.d_safe - bound, |sd| self.d_safe - sd.distance).max(-1e6);
-            match &sd {
-                Some(sd) => self.robot.distance_gradient_into(frames, link, sd, &mut gradient),
-                None => gradient.fill(0.0),
+            if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|bound| bound > self.d_safe + ACTIVATION_M) {
+                return;
             }
-            // Same entries whatever the distance, so that the QP's pattern never changes.
+            let Some(sd) = self.distance(frames, link, obstacle).filter(|sd| sd.distance <= self.d_safe + ACTIVATION_M) else { return };
+            let constant = self.d_safe - sd.distance;
+            self.robot.distance_gradient_into(frames, link, &sd, &mut gradient);
             let mut entries = Vec::with_capacity(2 * dof);
             for (t, share) in [(sample.t, 1.0 - sample.alpha), ((sample.t + 1).min(n - 1), sample.alpha)] {
-                if share > 0.0 || sample.alpha > 0.0 {
+                if share > 0.0 {
                     entries.extend(gradient.iter().enumerate().map(|(j, g)| (t * dof + j, -share * g)));
                 }
             }

@@ -1,5 +1,5 @@
-//! The convex subproblem of one SCO step, assembled sparse for Clarabel. The sparsity pattern is
-//! fixed by the problem, so the solver is built once and only its values change between steps.
+//! The convex subproblem of one SCO step, assembled sparse for Clarabel. While the sparsity
+//! pattern stays the same the solver is kept and only its values change between steps.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
 //! slack per hinge and one per norm. Rows, in cone order: the trust box intersected with the joint
@@ -16,6 +16,8 @@ use crate::problem::Problem;
 struct Pattern {
     matrix: CscMatrix<f64>,
     slot: Vec<usize>,
+    rows: Vec<usize>,
+    cols: Vec<usize>,
 }
 
 impl Pattern {
@@ -37,7 +39,12 @@ impl Pattern {
             colptr[c + 1] += colptr[c];
         }
         let nnz = rowval.len();
-        Self { matrix: CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), slot }
+        Self { matrix: CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), slot, rows: rows.to_vec(), cols: cols.to_vec() }
+    }
+
+    /// Whether triplets at these positions fit this pattern.
+    fn matches(&self, m: usize, rows: &[usize], cols: &[usize]) -> bool {
+        self.matrix.m == m && self.rows == rows && self.cols == cols
     }
 
     fn scatter(&mut self, values: &[f64]) {
@@ -134,8 +141,10 @@ impl Qp {
         self.assemble(problem, model, x, trust);
         let n_vars = self.q.len();
         let m = self.b.len();
+        // Terms may come and go between iterations (collision pairs near enough to matter): the
+        // solver is rebuilt only when the pattern changes.
         let structure_changed = match &self.patterns {
-            Some((p, a)) => p.slot.len() != self.p.values.len() || a.slot.len() != self.a.values.len(),
+            Some((p, a)) => !p.matches(n_vars, &self.p.rows, &self.p.cols) || !a.matches(m, &self.a.rows, &self.a.cols),
             None => true,
         };
         if structure_changed {
