@@ -49,7 +49,11 @@ fn nominal_around_a_box(c: &mut Criterion) {
     group.sample_size(20);
     for n in [20, 40] {
         let planner = planner(n);
-        let obstacle = Obstacle::new(Shape::Box { half_extents: Vector3::new(0.05, 0.05, 0.05) }, Isometry3::translation(0.35, 0.06, 0.5)).unwrap();
+        // A 10 cm box on the straight line's end-effector path, halfway.
+        let straight = planner.nominal(Q_START.to_vec(), Q_FAR.to_vec(), &[]).unwrap().trajectory;
+        let robot = planner.robot();
+        let middle = robot.fk(&straight[n / 2 * 7..(n / 2 + 1) * 7]).unwrap()[robot.tip_link()].translation.vector;
+        let obstacle = Obstacle::new(Shape::Box { half_extents: Vector3::new(0.05, 0.05, 0.05) }, Isometry3::translation(middle.x, middle.y, middle.z)).unwrap();
         let result = planner.nominal(Q_START.to_vec(), Q_FAR.to_vec(), std::slice::from_ref(&obstacle)).unwrap();
         println!("T = {n}: {:?}, {} iterations, {} QPs, {:.2} ms", result.status, result.iterations, result.qp_solves, result.timings.total_s * 1e3);
         group.bench_function(format!("T = {n}"), |b| {
