@@ -158,6 +158,17 @@ def test_signed_distance_to_a_sphere_and_its_gradient(rng):
             assert sd.gradient[j] == pytest.approx(fd, abs=1e-6)
 
 
+def test_cost_points_are_the_papers_for_the_iiwa():
+    robot = comoto.Robot.iiwa14()
+    assert robot.tip_link == "tool0"
+    points = robot.cost_points()
+    assert [link for link, _ in points] == [f"link_{i}" for i in range(1, 8)]
+    # At zero the arm stands straight: heights 0.1575, 0.36, 0.5645, 0.78, 0.9645, 1.18, 1.261 (spec 2).
+    frames = robot.fk(np.zeros(7))
+    heights = [(frames[link][:3, :3] @ offset + frames[link][:3, 3])[2] for link, offset in points]
+    np.testing.assert_allclose(heights, [0.1575, 0.36, 0.5645, 0.78, 0.9645, 1.18, 1.261], atol=1e-12)
+
+
 def test_fk_of_one_link_and_repr():
     robot = comoto.Robot.iiwa14()
     pose = robot.fk(np.zeros(7), "tool0")

@@ -30,12 +30,6 @@ PROFILES = {
 }
 
 
-def _body_points(robot):
-    """The robot points of the CoMOTO paper for the metrics: (link, offset) pairs."""
-    offsets = {"link_1": 0.1575, "link_2": 0.0, "link_3": 0.2045, "link_4": 0.0, "link_5": 0.1845, "link_6": 0.0, "link_7": 0.081}
-    return [(link, np.array([0.0, 0.0, z])) for link, z in offsets.items()]
-
-
 @dataclass
 class MotionSource:
     """Where people come from: recorded motions by trajectory number, or generated ones."""
@@ -74,7 +68,7 @@ class Experiment:
         self.source, self.profile, self.seed = source, profile, seed
         self.weights, legibility = PROFILES[profile]
         self.robot = Robot.iiwa14()
-        self.points = _body_points(self.robot)
+        self.points = self.robot.cost_points()
         self.planner = Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=legibility, weights=self.weights)
         self.legibility = {mode: Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=mode) for mode in ("dragan", "comoto_code")}
         # Mainprice's visibility cost is the plain gaze angle.

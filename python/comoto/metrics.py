@@ -57,7 +57,7 @@ def body_points(robot, points, q):
     for qk in q:
         frames = robot.fk(qk)
         body.append([frames[link][:3, :3] @ offset + frames[link][:3, 3] for link, offset in points])
-        ee.append(frames[robot.link_names[-1]][:3, 3])
+        ee.append(frames[robot.tip_link][:3, 3])
     return np.array(body), np.array(ee)
 
 

@@ -98,6 +98,17 @@ class Robot:
         return list(self._core.link_names)
 
     @property
+    def tip_link(self):
+        """The chain's last link: the end effector's frame."""
+        return self._core.tip_link
+
+    def cost_points(self):
+        """The points along the arm that the distance cost and the metrics look at, as
+        ``[(link name, offset (3,) in that link)]``: for the iiwa the CoMOTO paper's, otherwise
+        the origin of each actuated joint's child link."""
+        return [(link, np.array(offset)) for link, offset in self._core.cost_points()]
+
+    @property
     def lower_limits(self):
         return np.array([lo for lo, _, _ in self._core.limits])
 

@@ -35,7 +35,7 @@ def test(trials, scenario, metric):
     frame = pd.DataFrame(rows)
     if frame.empty or frame["approach"].nunique() < 2 or frame["subject"].nunique() < 2:
         return {"p": None, "reason": "too few approaches or people"}
-    if frame["value"].std() == 0 or frame.groupby("approach")["value"].std(ddof=0).max() == 0 and frame.groupby("approach")["value"].mean().nunique() == 1:
+    if frame["value"].nunique() == 1:
         return {"p": None, "reason": "no variance"}
     counts = frame.groupby("subject")["approach"].nunique()
     frame = frame[frame["subject"].isin(counts[counts == counts.max()].index)]

@@ -79,6 +79,17 @@ impl PyRobot {
         self.inner.links().iter().map(|l| l.name.clone()).collect()
     }
 
+    /// Name of the chain's last link (the end effector's frame).
+    #[getter]
+    fn tip_link(&self) -> &str {
+        &self.inner.links()[self.inner.tip_link()].name
+    }
+
+    /// The robot points the costs look at: `(link name, offset in the link)` along the arm.
+    fn cost_points(&self) -> Vec<(String, [f64; 3])> {
+        comoto_core::RobotPoints::default_for(&self.inner).body.iter().map(|(l, p)| (self.inner.links()[*l].name.clone(), p.coords.into())).collect()
+    }
+
     /// (lower, upper, velocity) limits per joint.
     #[getter]
     fn limits(&self) -> Vec<(f64, f64, f64)> {
