@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import comoto
-from comoto.human import DataError, Motion, Skeleton, fetch_recorded, load_recorded, synthetic
+from comoto.human import DataError, Skeleton, fetch_recorded, load_recorded, synthetic
 
 
 def write(path, rows):

@@ -1,7 +1,6 @@
 """The numpy reference gradients (used by the SciPy benchmark) against central differences."""
 
 import numpy as np
-import pytest
 
 import numpy_reference as ref
 

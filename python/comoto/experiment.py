@@ -95,7 +95,7 @@ class Experiment:
         start, goal = scenario.start, scenario.goal
         ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:])
 
-        results, times = {}, {}
+        results = {}
         nominal = self.planner.nominal(start, goal)
         results["nominal"] = (nominal.trajectory, nominal.solve_time, nominal.status)
         def plan(planner, h, w):

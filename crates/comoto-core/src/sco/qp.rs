@@ -221,9 +221,9 @@ impl Qp {
         // |x_{t+1} + d_{t+1} - x_t - d_t| <= v dt.
         if let Some(v) = &limits.velocity {
             for t in 0..n - 1 {
-                for j in 0..dof {
+                for (j, v_max) in v.iter().enumerate() {
                     let (a, b) = (t * dof + j, (t + 1) * dof + j);
-                    let reach = v[j] * problem.dt_s();
+                    let reach = v_max * problem.dt_s();
                     let gap = x[b] - x[a];
                     for (sign, bound) in [(1.0, reach - gap), (-1.0, reach + gap)] {
                         if let Some(c) = self.column(b) {
