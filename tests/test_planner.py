@@ -176,3 +176,16 @@ def test_bad_plan_arguments(paper_planner, person):
         paper_planner.nominal(Q_START, Q_FAR, obstacles=["box"])
     # Without the visibility term no target is needed.
     assert paper_planner.plan(Q_START, Q_NEAR, person, weights=comoto.Weights(visibility=None)).success
+
+
+def test_planning_works_for_another_arm(reference_dir, person):
+    """The ABB IRB 2400 (6 joints): its cost points are its joints' child links."""
+    robot = comoto.Robot.from_urdf(reference_dir / "tesseract/support/urdf/abb_irb2400.urdf",
+                                   package_paths={"tesseract": reference_dir / "tesseract"}, tip_link="tool0")
+    assert [link for link, _ in robot.cost_points()] == [f"link_{i}" for i in range(1, 7)]
+    planner = comoto.Planner(robot)
+    start, goal = np.zeros(6), np.array([0.5, 0.3, -0.2, 0.1, 0.4, 0.2])
+    result = planner.plan(start, goal, person, target_object=TARGET)
+    assert result.success and result.trajectory.shape == (20, 6)
+    np.testing.assert_allclose(result.trajectory[-1], goal, atol=1e-9)
+    assert all(np.isfinite(v) for v in result.costs.values())
