@@ -156,3 +156,12 @@ def test_table_bolds_the_best_and_no_one_when_all_tie():
     table = report.markdown(summary, {})
     assert "| s | CoMOTO | **90.0 ± 0.0** | 100.0 ± 0.0 |" in table
     assert "| s | Nominal | 80.0 ± 0.0 | 100.0 ± 0.0 |" in table
+
+
+def test_evaluate_refuses_bad_arguments_before_writing(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["evaluate", "--scenario", "moon", "--out", str(out)]) == 2
+    assert "unknown scenario 'moon' (known: reaching-far, reaching-near, stationary" in capsys.readouterr().err
+    assert main(["evaluate", "--data", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert not out.exists()

@@ -73,8 +73,18 @@ def _evaluate(args):
     from pathlib import Path
 
     from . import experiment, plots, report, stats
-    from .scenarios import SCENARIO_DIR, Scenario, paper_scenarios
+    from .scenarios import SCENARIO_DIR, Scenario, ScenarioError, paper_scenarios
 
+    def scenario(name):
+        if name.endswith(".toml") or Path(name).is_file():
+            return Scenario.load(name)
+        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+        if name not in known:
+            raise ScenarioError(f"unknown scenario '{name}' (known: {', '.join(known)}; or give a .toml file)")
+        return Scenario.load(SCENARIO_DIR / f"{name}.toml")
+
+    scenarios = [scenario(s) for s in args.scenario] if args.scenario else paper_scenarios()
+    source = experiment.MotionSource.choose(args.data, seed=args.seed)
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         if not args.force:
@@ -82,8 +92,6 @@ def _evaluate(args):
             return 2
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
-    scenarios = paper_scenarios() if not args.scenario else [Scenario.load(s if s.endswith(".toml") else SCENARIO_DIR / f"{s}.toml") for s in args.scenario]
-    source = experiment.MotionSource.choose(args.data, seed=args.seed)
     print(f"people: {source.kind} ({source.location}); profile: {args.profile}; fitting the motion predictor...")
     run = experiment.Experiment(source, profile=args.profile, seed=args.seed)
     results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
