@@ -118,14 +118,16 @@ class Experiment:
             trajectory, plan_time, status = results[name]
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, trajectory, ground_truth, target)
             _, ee = metrics.body_points(self.robot, self.points, trajectory)
-            evaluate = lambda mode, w: self.legibility[mode].evaluate(trajectory, human, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
-            m["leg"] = 100.0 * (1.0 - evaluate("dragan", Weights(distance=None, visibility=None, nominal=None, smoothness=None))["legibility"])
-            m["leg_cc"] = 100.0 * (1.0 - evaluate("comoto_code", Weights(distance=None, visibility=None, nominal=None, smoothness=None))["legibility"])
+            terms = {mode: self.legibility[mode].evaluate(trajectory, human, nominal=nominal, target_object=target, candidate_goals=ee_goals,
+                                                          weights=Weights(distance=None, visibility=None, smoothness=None))
+                     for mode in ("dragan", "comoto_code")}
+            m["leg"] = 100.0 * (1.0 - terms["dragan"]["legibility"])
+            m["leg_cc"] = 100.0 * (1.0 - terms["comoto_code"]["legibility"])
             if name == "nominal":
                 m["nom"] = m["nom_sq"] = float("nan")
             else:
                 m["nom"] = metrics.nominal_deviation(ee, ee_nominal)
-                m["nom_sq"] = evaluate("dragan", Weights(distance=None, visibility=None, legibility=None, smoothness=None))["nominal"]
+                m["nom_sq"] = terms["dragan"]["nominal"]
             m["goal_reached"] = float(np.abs(trajectory[-1] - goal).max() < GOAL_TOLERANCE)
             m["plan_time"] = plan_time
             m["status"] = status

@@ -38,7 +38,6 @@ class Robot:
 
     def __init__(self, core):
         self._core = core
-        self._link_index = {name: i for i, name in enumerate(core.link_names)}
 
     @classmethod
     def from_urdf(cls, path, package_paths=None, base_link=None, tip_link=None):
@@ -135,10 +134,7 @@ class Robot:
         frames = self._core.fk(self._q(q))
         if link is None:
             return dict(zip(self._core.link_names, frames))
-        self._link(link)
-        if link not in self._link_index:
-            self._core.jacobian(np.zeros(self.dof), link, (0.0, 0.0, 0.0))  # raises UnknownLinkError
-        return frames[self._link_index[link]]
+        return frames[self._core.link_index(self._link(link))]
 
     def jacobian(self, q, link, point=(0.0, 0.0, 0.0)):
         """The 6 x dof geometric Jacobian of ``point`` (in ``link``'s frame) at ``q``: linear

@@ -123,13 +123,9 @@ impl Planner {
         if !(settings.distance_epsilon.is_finite() && settings.distance_epsilon > 0.0) {
             return Err(Error::argument("distance_epsilon", format!("must be finite and positive, got {}", settings.distance_epsilon)));
         }
-        let planner = Self { robot, settings };
-        planner.base_problem(vec![0.0; planner.robot.dof()], vec![0.0; planner.robot.dof()]).map(|_| ()).or_else(|e| match e {
-            // Start and goal are only known per plan.
-            Error::InvalidArgument { ref argument, .. } if argument == "start" || argument == "goal" => Ok(()),
-            e => Err(e),
-        })?;
-        Ok(planner)
+        let limits = settings.limits.clone().unwrap_or_else(|| Limits::of(&robot));
+        Problem::check_setup(&robot, settings.n_timesteps, settings.dt_s, &limits)?;
+        Ok(Self { robot, settings })
     }
 
     /// The robot.

@@ -63,9 +63,9 @@ fn check_vector(name: &str, v: &[f64], n: usize) -> Result<()> {
 }
 
 impl Problem {
-    /// Checks the time grid (`n_timesteps >= 3`, `dt_s > 0`), that start and goal are finite
-    /// configurations within `limits`, and the limits themselves.
-    pub fn new(robot: Arc<Robot>, n_timesteps: usize, dt_s: f64, start: Vec<f64>, goal: Vec<f64>, limits: Limits) -> Result<Self> {
+    /// Checks the time grid (`n_timesteps >= 3`, `dt_s > 0`) and the limits, which a planner fixes
+    /// before it knows any start or goal.
+    pub fn check_setup(robot: &Robot, n_timesteps: usize, dt_s: f64, limits: &Limits) -> Result<()> {
         if n_timesteps < 3 {
             return Err(Error::argument("timesteps", format!("must be at least 3, got {n_timesteps}")));
         }
@@ -73,8 +73,6 @@ impl Problem {
             return Err(Error::argument("dt", format!("must be finite and positive, got {dt_s}")));
         }
         let dof = robot.dof();
-        robot.check_configuration("start", &start)?;
-        robot.check_configuration("goal", &goal)?;
         check_vector("lower_limits", &limits.lower, dof)?;
         check_vector("upper_limits", &limits.upper, dof)?;
         if let Some(j) = (0..dof).find(|&j| limits.lower[j] > limits.upper[j]) {
@@ -86,6 +84,16 @@ impl Problem {
                 return Err(Error::argument("velocity_limits", format!("joint {j}: must be positive, got {}", v[j])));
             }
         }
+        Ok(())
+    }
+
+    /// Checks the setup ([`Problem::check_setup`]) and that start and goal are finite
+    /// configurations within `limits`.
+    pub fn new(robot: Arc<Robot>, n_timesteps: usize, dt_s: f64, start: Vec<f64>, goal: Vec<f64>, limits: Limits) -> Result<Self> {
+        Self::check_setup(&robot, n_timesteps, dt_s, &limits)?;
+        let dof = robot.dof();
+        robot.check_configuration("start", &start)?;
+        robot.check_configuration("goal", &goal)?;
         for (name, q) in [("start", &start), ("goal", &goal)] {
             if let Some(j) = (0..dof).find(|&j| q[j] < limits.lower[j] || q[j] > limits.upper[j]) {
                 return Err(Error::argument(

@@ -96,6 +96,11 @@ impl PyRobot {
         self.inner.joints().iter().map(|j| (j.lower, j.upper, j.velocity)).collect()
     }
 
+    /// Index of the link called `name` in `link_names`.
+    fn link_index(&self, name: &str) -> PyResult<usize> {
+        self.inner.link_index(name).map_err(py_err)
+    }
+
     /// `T_base_link` of every link, in the order of `link_names`.
     fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
         let frames = self.inner.fk(&vector(q)).map_err(py_err)?;
