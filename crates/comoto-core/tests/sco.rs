@@ -21,13 +21,9 @@ impl Cost for Pull {
     }
 
     fn convexify(&self, state: &TrajectoryState, weight: f64, model: &mut ConvexModel) {
-        let dof = state.dof();
         for t in 0..state.n_timesteps() {
-            for j in 0..dof {
-                let mut g = vec![0.0; dof];
-                g[j] = 1.0;
-                model.add_residual(weight, t, state.q(t)[j] - self.0[j], &g);
-            }
+            let r0: Vec<f64> = state.q(t).iter().zip(&self.0).map(|(q, p)| q - p).collect();
+            model.add_waypoint_combination(weight, &[(t, 1.0)], &r0);
         }
     }
 }

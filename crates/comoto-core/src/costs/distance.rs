@@ -6,6 +6,8 @@
 
 use std::sync::Arc;
 
+use nalgebra::{Matrix3, Vector3};
+
 use super::{ConvexModel, Cost};
 use crate::human::HumanPrediction;
 use crate::trajectory::TrajectoryState;
@@ -25,7 +27,7 @@ impl Distance {
     }
 
     /// `(m + eps, S^-1 d)` for body joint `i` and robot point `j` at waypoint `t`.
-    fn pair(&self, state: &TrajectoryState, t: usize, i: usize, j: usize) -> (f64, nalgebra::Vector3<f64>) {
+    fn pair(&self, state: &TrajectoryState, t: usize, i: usize, j: usize) -> (f64, Vector3<f64>) {
         let d = self.human.mean(t, i) - state.waypoints[t].points[j];
         let pd = self.human.precision(t, i) * d;
         (d.dot(&pd) + self.epsilon, pd)
@@ -50,19 +52,21 @@ impl Cost for Distance {
     }
 
     fn convexify(&self, state: &TrajectoryState, weight: f64, model: &mut ConvexModel) {
-        let mut g = vec![0.0; state.dof()];
         for t in 0..state.n_timesteps() {
             let waypoint = &state.waypoints[t];
-            for i in 0..self.human.n_joints() {
-                for (j, jacobian) in waypoint.point_jacobians.iter().enumerate() {
+            for (j, jacobian) in waypoint.point_jacobians.iter().enumerate() {
+                // Summed over body joints in the point's coordinates first: one 3 x 3 model per
+                // robot point instead of a rank-one update of the joint-space block per pair.
+                let (mut value, mut g, mut h) = (0.0, Vector3::zeros(), Matrix3::zeros());
+                for i in 0..self.human.n_joints() {
                     let (m, pd) = self.pair(state, t, i, j);
-                    // dm/dq = -2 (S^-1 d)' J, so dr/dq = (m)^(-3/2) (S^-1 d)' J.
-                    let scale = m.powf(-1.5);
-                    for (k, column) in jacobian.column_iter().enumerate() {
-                        g[k] = scale * pd.dot(&column);
-                    }
-                    model.add_residual(weight, t, m.powf(-0.5), &g);
+                    // With r = m^(-1/2): dr/dp = m^(-3/2) S^-1 d, and r^2 = 1/m.
+                    let dr = pd * (m.sqrt() * m).recip();
+                    value += m.recip();
+                    g += dr * (2.0 * m.sqrt().recip());
+                    h += dr * dr.transpose() * 2.0;
                 }
+                model.add_point_quadratic(weight, t, jacobian, value, &g, &h);
             }
         }
     }

@@ -7,7 +7,7 @@
 //! them. Keeping the coupling diagonal keeps the QP's factorization sparse. Steps are indexed like
 //! `x`: `t * dof + j`.
 
-use nalgebra::{DMatrix, Matrix3xX, Vector3};
+use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 
 /// How many waypoints apart two variables of a quadratic term may be.
 pub const BANDWIDTH: usize = 2;
@@ -105,24 +105,28 @@ impl ConvexModel {
         }
     }
 
-    /// Adds `weight * (r0 + g' delta_t)^2` (a Gauss-Newton model of a squared scalar residual).
-    pub fn add_residual(&mut self, weight: f64, t: usize, r0: f64, g: &[f64]) {
-        self.constant += weight * r0 * r0;
-        self.add_linear(2.0 * weight * r0, t, g.iter().copied());
+    /// Adds `weight * (value + g' J delta_t + 1/2 delta_t' J' H J delta_t)` for a function of a
+    /// point of waypoint `t` with Jacobian `J` (3 x dof), given its value, gradient `g` and
+    /// (positive semidefinite) Hessian `H` in the point's coordinates.
+    pub fn add_point_quadratic(&mut self, weight: f64, t: usize, jacobian: &Matrix3xX<f64>, value: f64, g: &Vector3<f64>, h: &Matrix3<f64>) {
+        self.constant += weight * value;
+        self.add_linear(weight, t, jacobian.column_iter().map(|c| c.dot(g)));
         let block = &mut self.hessian[t];
-        for a in 0..g.len() {
-            for b in 0..g.len() {
-                block[(a, b)] += 2.0 * weight * g[a] * g[b];
+        for (b, column_b) in jacobian.column_iter().enumerate() {
+            let hb = h * column_b;
+            for (a, column_a) in jacobian.column_iter().enumerate().take(b + 1) {
+                let v = weight * column_a.dot(&hb);
+                block[(a, b)] += v;
+                if a != b {
+                    block[(b, a)] += v;
+                }
             }
         }
     }
 
-    /// Adds `weight * || r0 + J delta_t ||^2` for a 3-vector residual.
+    /// Adds `weight * || r0 + J delta_t ||^2` for a 3-vector residual (Gauss-Newton, exact in `r`).
     pub fn add_residual3(&mut self, weight: f64, t: usize, r0: &Vector3<f64>, jacobian: &Matrix3xX<f64>) {
-        self.constant += weight * r0.norm_squared();
-        self.add_linear(2.0 * weight, t, (jacobian.transpose() * r0).iter().copied());
-        let jtj = jacobian.transpose() * jacobian;
-        self.hessian[t] += jtj * (2.0 * weight);
+        self.add_point_quadratic(weight, t, jacobian, r0.norm_squared(), &(2.0 * r0), &(2.0 * Matrix3::identity()));
     }
 
     /// Adds `weight * || sum_k c_k q_{t_k} ||^2` over every joint for the linear combination of
