@@ -1,11 +1,12 @@
 //! Collision with world obstacles: a hinge `max(0, d_safe - sd)` on the signed distance between
-//! each robot link with collision geometry and each obstacle, at every waypoint and at `substeps`
-//! evenly spaced configurations between consecutive waypoints (joint-space interpolation), so that
-//! a step cannot tunnel through a thin obstacle. The signed distance is linearized through the
-//! witness point's Jacobian; between waypoints the linearization is split between the two
-//! neighbours by the interpolation fraction. Pairs more than [`ACTIVATION_M`] beyond the margin
-//! (by their bounding spheres, then exactly) are left out of the model (as TrajOpt ignores contacts beyond
-//! its buffer), which keeps the convex subproblem small.
+//! each robot link with collision geometry and each obstacle at its closest approach along each
+//! segment of the trajectory. A segment is a waypoint and `substeps` evenly spaced configurations
+//! after it (joint-space interpolation towards the next waypoint), so that a step cannot tunnel
+//! through a thin obstacle; one hinge per pair and segment, as TrajOpt's swept-volume check, keeps
+//! the convex subproblem small. The signed distance is linearized through the witness point's
+//! Jacobian, split between the segment's two waypoints by the interpolation fraction. Pairs more
+//! than [`ACTIVATION_M`] beyond the margin (by their bounding spheres, then exactly) are left out of
+//! the model, as TrajOpt ignores contacts beyond its buffer.
 
 use std::sync::Arc;
 
@@ -31,12 +32,12 @@ pub struct Collision {
     substeps: usize,
 }
 
-/// One place along the trajectory where distances are measured: between waypoints `t` and `t + 1`
-/// at fraction `alpha`.
-#[derive(Clone, Copy)]
-struct Sample {
-    t: usize,
+/// The closest approach of one link-obstacle pair on one segment: at fraction `alpha` of the way
+/// from waypoint `t` to the next.
+struct Closest {
     alpha: f64,
+    distance: f64,
+    gradient: Vec<f64>,
 }
 
 impl Collision {
@@ -47,41 +48,49 @@ impl Collision {
         Self { robot, obstacles, links, d_safe, substeps }
     }
 
-    fn samples(&self, n_timesteps: usize) -> impl Iterator<Item = Sample> + '_ {
-        (0..n_timesteps).flat_map(move |t| {
-            let between = if t + 1 < n_timesteps { self.substeps } else { 0 };
-            (0..=between).map(move |s| Sample { t, alpha: s as f64 / (self.substeps + 1) as f64 })
-        })
-    }
-
-    /// Calls `f(sample, link, frames, obstacle)` for every measurement.
-    fn for_each(&self, state: &TrajectoryState, mut f: impl FnMut(Sample, usize, &[Isometry3<f64>], &Obstacle)) {
-        let dof = state.dof();
+    /// Calls `f(t, closest)` for every segment `t` and every link-obstacle pair that comes within
+    /// `reach` of the margin on it; with `gradient`, the distance's joint gradient is filled in.
+    fn for_each_closest(&self, state: &TrajectoryState, reach: f64, gradient: bool, mut f: impl FnMut(usize, &Closest)) {
+        let (dof, n) = (state.dof(), state.n_timesteps());
         let mut frames = vec![Isometry3::identity(); self.robot.links().len()];
         let mut q = vec![0.0; dof];
-        for sample in self.samples(state.n_timesteps()) {
-            let frames: &[Isometry3<f64>] = if sample.alpha == 0.0 {
-                &state.waypoints[sample.t].frames
-            } else {
-                let (a, b) = (state.q(sample.t), state.q(sample.t + 1));
-                for j in 0..dof {
-                    q[j] = (1.0 - sample.alpha) * a[j] + sample.alpha * b[j];
-                }
-                self.robot.fk_into(&q, &mut frames);
-                &frames
-            };
-            for &link in &self.links {
-                for obstacle in &self.obstacles {
-                    f(sample, link, frames, obstacle);
+        let mut closest: Vec<Option<Closest>> = (0..self.links.len() * self.obstacles.len()).map(|_| None).collect();
+        for t in 0..n {
+            closest.iter_mut().for_each(|c| *c = None);
+            let substeps = if t + 1 < n { self.substeps } else { 0 };
+            for s in 0..=substeps {
+                let alpha = s as f64 / (self.substeps + 1) as f64;
+                let frames: &[Isometry3<f64>] = if s == 0 {
+                    &state.waypoints[t].frames
+                } else {
+                    let (a, b) = (state.q(t), state.q(t + 1));
+                    for j in 0..dof {
+                        q[j] = (1.0 - alpha) * a[j] + alpha * b[j];
+                    }
+                    self.robot.fk_into(&q, &mut frames);
+                    &frames
+                };
+                for (k, (&link, obstacle)) in self.links.iter().flat_map(|l| self.obstacles.iter().map(move |o| (l, o))).enumerate() {
+                    let bound = closest[k].as_ref().map_or(self.d_safe + reach, |c| c.distance);
+                    if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|lb| lb > bound) {
+                        continue;
+                    }
+                    // A failed query (an unsupported shape pair) would already have failed at
+                    // construction time for these convex shapes; treat it as no contact.
+                    let Some(sd) = self.robot.signed_distance_into(frames, link, obstacle).ok().flatten().filter(|sd| sd.distance <= bound) else {
+                        continue;
+                    };
+                    let c = closest[k].get_or_insert_with(|| Closest { alpha, distance: sd.distance, gradient: vec![0.0; if gradient { dof } else { 0 }] });
+                    (c.alpha, c.distance) = (alpha, sd.distance);
+                    if gradient {
+                        self.robot.distance_gradient_into(frames, link, &sd, &mut c.gradient);
+                    }
                 }
             }
+            for c in closest.iter().flatten() {
+                f(t, c);
+            }
         }
-    }
-
-    fn distance(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle) -> Option<crate::SignedDistance> {
-        // A failed query (an unsupported shape pair) would already have failed at construction
-        // time for these convex shapes; treat it as no contact rather than abort the solve.
-        self.robot.signed_distance_into(frames, link, obstacle).ok().flatten()
     }
 }
 
@@ -92,35 +101,20 @@ impl Cost for Collision {
 
     fn value(&self, state: &TrajectoryState) -> f64 {
         let mut total = 0.0;
-        self.for_each(state, |_, link, frames, obstacle| {
-            if self.robot.distance_lower_bound(frames, link, obstacle).is_some_and(|lb| lb >= self.d_safe) {
-                return;
-            }
-            if let Some(sd) = self.distance(frames, link, obstacle) {
-                total += (self.d_safe - sd.distance).max(0.0);
-            }
-        });
+        self.for_each_closest(state, 0.0, false, |_, c| total += (self.d_safe - c.distance).max(0.0));
         total
     }
 
     fn convexify(&self, state: &TrajectoryState, weight: f64, model: &mut ConvexModel) {
-        let dof = state.dof();
-        let n = state.n_timesteps();
-        let mut gradient = vec![0.0; dof];
-        self.for_each(state, |sample, link, frames, obstacle| {
-            if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|bound| bound > self.d_safe + ACTIVATION_M) {
-                return;
-            }
-            let Some(sd) = self.distance(frames, link, obstacle).filter(|sd| sd.distance <= self.d_safe + ACTIVATION_M) else { return };
-            let constant = self.d_safe - sd.distance;
-            self.robot.distance_gradient_into(frames, link, &sd, &mut gradient);
+        let (dof, n) = (state.dof(), state.n_timesteps());
+        self.for_each_closest(state, ACTIVATION_M, true, |t, c| {
             let mut entries = Vec::with_capacity(2 * dof);
-            for (t, share) in [(sample.t, 1.0 - sample.alpha), ((sample.t + 1).min(n - 1), sample.alpha)] {
+            for (t, share) in [(t, 1.0 - c.alpha), ((t + 1).min(n - 1), c.alpha)] {
                 if share > 0.0 {
-                    entries.extend(gradient.iter().enumerate().map(|(j, g)| (t * dof + j, -share * g)));
+                    entries.extend(c.gradient.iter().enumerate().map(|(j, g)| (t * dof + j, -share * g)));
                 }
             }
-            model.add_hinge(Hinge { weight, constant, entries });
+            model.add_hinge(Hinge { weight, constant: self.d_safe - c.distance, entries });
         });
     }
 }
