@@ -112,6 +112,9 @@ impl Qp {
             .tol_gap_abs(1e-7)
             .tol_gap_rel(1e-7)
             .tol_feas(1e-7)
+            // Refinement, on by default, about doubles the cost of an interior-point iteration
+            // here and changes no step beyond the tolerances.
+            .iterative_refinement_enable(false)
             .build()
             .expect("valid Clarabel settings");
         Self {
