@@ -43,8 +43,11 @@ pub struct ConvexModel {
     pub constant: f64,
     /// `g`.
     pub gradient: Vec<f64>,
-    /// The dense block of each waypoint.
+    /// The block of each waypoint.
     hessian: Vec<DMatrix<f64>>,
+    /// Whether a term has written off the diagonal of each waypoint's block: the QP leaves the
+    /// others' off-diagonal entries out of its sparsity pattern.
+    dense: Vec<bool>,
     /// The diagonal of block `(t, t + k)` at `t * BANDWIDTH + k - 1`.
     coupling: Vec<Vec<f64>>,
     /// The hinge terms.
@@ -62,6 +65,7 @@ impl ConvexModel {
             constant: 0.0,
             gradient: vec![0.0; dof * n_timesteps],
             hessian: vec![DMatrix::zeros(dof, dof); n_timesteps],
+            dense: vec![false; n_timesteps],
             coupling: vec![vec![0.0; dof]; n_timesteps * BANDWIDTH],
             hinges: Vec::new(),
             norms: Vec::new(),
@@ -73,6 +77,7 @@ impl ConvexModel {
         self.constant = 0.0;
         self.gradient.fill(0.0);
         self.hessian.iter_mut().for_each(|h| h.fill(0.0));
+        self.dense.fill(false);
         self.coupling.iter_mut().for_each(|c| c.fill(0.0));
         self.hinges.clear();
         self.norms.clear();
@@ -88,9 +93,14 @@ impl ConvexModel {
         self.n_timesteps
     }
 
-    /// The dense diagonal block `(t, t)` of `H`.
+    /// The diagonal block `(t, t)` of `H`.
     pub fn hessian_block(&self, t: usize) -> &DMatrix<f64> {
         &self.hessian[t]
+    }
+
+    /// Whether block `(t, t)` may have entries off its diagonal.
+    pub fn is_block_dense(&self, t: usize) -> bool {
+        self.dense[t]
     }
 
     /// The diagonal of block `(t, t + k)` of `H`, `0 < k <= BANDWIDTH`.
@@ -111,6 +121,7 @@ impl ConvexModel {
     pub fn add_point_quadratic(&mut self, weight: f64, t: usize, jacobian: &Matrix3xX<f64>, value: f64, g: &Vector3<f64>, h: &Matrix3<f64>) {
         self.constant += weight * value;
         self.add_linear(weight, t, jacobian.column_iter().map(|c| c.dot(g)));
+        self.dense[t] = true;
         let block = &mut self.hessian[t];
         for (b, column_b) in jacobian.column_iter().enumerate() {
             let hb = h * column_b;

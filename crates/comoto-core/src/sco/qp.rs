@@ -190,11 +190,13 @@ impl Qp {
         self.b.clear();
         self.cones.clear();
 
-        // Objective: the banded Hessian's upper triangle over free waypoints, every entry kept.
+        // Objective: the banded Hessian's upper triangle over free waypoints, every entry the
+        // terms can write kept (zero or not), so that the pattern stays the same between steps.
         for t in 1..n - 1 {
             let block = model.hessian_block(t);
+            let dense = model.is_block_dense(t);
             for c in 0..dof {
-                for r in 0..=c {
+                for r in (0..=c).filter(|&r| dense || r == c) {
                     self.p.push((t - 1) * dof + r, (t - 1) * dof + c, block[(r, c)]);
                 }
             }
