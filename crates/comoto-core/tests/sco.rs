@@ -28,6 +28,13 @@ impl Cost for Pull {
     }
 }
 
+/// Settings that stop only when a step would improve the merit by less than 1e-12: the proximal
+/// trust region reaches an optimum in a few steps, not in one, and the default stopping rule
+/// (1e-4) is meant for objectives far from zero.
+fn precise() -> ScoSettings {
+    ScoSettings { min_approx_improve: 1e-12, ..Default::default() }
+}
+
 fn iiwa() -> Arc<Robot> {
     Arc::new(Robot::iiwa14())
 }
@@ -42,7 +49,7 @@ fn smoothness_alone_gives_the_straight_line() {
     let line = problem.straight_line();
     // Start from a wiggly trajectory inside the limits.
     let initial: Vec<f64> = line.iter().enumerate().map(|(i, v)| v + 0.2 * ((i as f64) * 0.7).sin()).collect();
-    let result = solve(&problem, Some(&initial), &ScoSettings::default()).unwrap();
+    let result = solve(&problem, Some(&initial), &precise()).unwrap();
     assert_eq!(result.status, ScoStatus::Converged);
     for (a, b) in result.trajectory.iter().zip(&line) {
         assert!((a - b).abs() < 1e-6, "{a} vs {b}");
@@ -72,7 +79,7 @@ fn an_active_joint_limit_gives_the_bounded_least_squares_answer() {
     let mut problem = Problem::new(robot.clone(), n, 0.1, start.clone(), goal.clone(), Limits::of(&robot)).unwrap();
     problem.add_cost(1.0, Box::new(JointVelocity)).unwrap();
     problem.add_cost(0.5, Box::new(Pull(target.clone()))).unwrap();
-    let result = solve(&problem, None, &ScoSettings::default()).unwrap();
+    let result = solve(&problem, None, &precise()).unwrap();
     assert_eq!(result.status, ScoStatus::Converged);
     let limits = Limits::of(&robot);
     let mut active = 0;

@@ -18,7 +18,7 @@ use crate::trajectory::TrajectoryState;
 use crate::Robot;
 
 /// How far beyond `d_safe` a pair must be for it to be left out of the convex model (m). The
-/// model is rebuilt at every iteration, and a rejected step shrinks the trust box, so a pair that
+/// model is rebuilt at every iteration, and a rejected step shrinks the trust region, so a pair that
 /// a step brings closer joins the model in time.
 pub const ACTIVATION_M: f64 = 0.05;
 

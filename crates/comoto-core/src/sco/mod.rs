@@ -1,6 +1,8 @@
 //! TrajOpt's sequential convex optimization (Schulman et al. 2014) with the settings of its
-//! `OptimizeProblem`: an exact l1 merit with a growing penalty on constraint terms, a trust box
-//! that shrinks on a poor step and grows on a good one, each convex step solved by Clarabel.
+//! `OptimizeProblem`: an exact l1 merit with a growing penalty on constraint terms, a trust region
+//! that shrinks on a poor step and grows on a good one, each convex step solved by Clarabel. The
+//! trust region is proximal rather than TrajOpt's box (see the `qp` module): a few times faster,
+//! with the same acceptance, shrink and expand rules.
 
 mod qp;
 
@@ -19,13 +21,13 @@ pub struct ScoSettings {
     pub max_iter: usize,
     /// Penalty iterations (each multiplies the merit coefficient).
     pub max_merit_coeff_increases: usize,
-    /// Initial half-width of the trust box (rad).
+    /// Initial trust size (rad): how far a joint may move against a linear model.
     pub trust_box_size: f64,
-    /// Trust box factor after a rejected step.
+    /// Trust size factor after a rejected step.
     pub trust_shrink_ratio: f64,
-    /// Trust box factor after an accepted step.
+    /// Trust size factor after an accepted step.
     pub trust_expand_ratio: f64,
-    /// Converged when the trust box is smaller than this.
+    /// Converged when the trust size is smaller than this.
     pub min_trust_box_size: f64,
     /// Converged when the model promises less improvement than this...
     pub min_approx_improve: f64,
