@@ -51,45 +51,71 @@ impl Collision {
     /// Calls `f(t, closest)` for every segment `t` and every link-obstacle pair that comes within
     /// `reach` of the margin on it; with `gradient`, the distance's joint gradient is filled in.
     fn for_each_closest(&self, state: &TrajectoryState, reach: f64, gradient: bool, mut f: impl FnMut(usize, &Closest)) {
-        let (dof, n) = (state.dof(), state.n_timesteps());
+        let n = state.n_timesteps();
         let mut frames = vec![Isometry3::identity(); self.robot.links().len()];
-        let mut q = vec![0.0; dof];
-        let mut closest: Vec<Option<Closest>> = (0..self.links.len() * self.obstacles.len()).map(|_| None).collect();
+        let mut q = vec![0.0; state.dof()];
+        let pairs: Vec<(usize, &Obstacle)> = self.links.iter().flat_map(|&l| self.obstacles.iter().map(move |o| (l, o))).collect();
+        let mut closest: Vec<Option<Closest>> = pairs.iter().map(|_| None).collect();
+        let spacing = 1.0 / (self.substeps + 1) as f64;
         for t in 0..n {
             closest.iter_mut().for_each(|c| *c = None);
             let substeps = if t + 1 < n { self.substeps } else { 0 };
             for s in 0..=substeps {
-                let alpha = s as f64 / (self.substeps + 1) as f64;
-                let frames: &[Isometry3<f64>] = if s == 0 {
-                    &state.waypoints[t].frames
-                } else {
-                    let (a, b) = (state.q(t), state.q(t + 1));
-                    for j in 0..dof {
-                        q[j] = (1.0 - alpha) * a[j] + alpha * b[j];
-                    }
-                    self.robot.fk_into(&q, &mut frames);
-                    &frames
-                };
-                for (k, (&link, obstacle)) in self.links.iter().flat_map(|l| self.obstacles.iter().map(move |o| (l, o))).enumerate() {
+                let frames = self.frames_at(state, t, s as f64 * spacing, &mut q, &mut frames);
+                for (k, &(link, obstacle)) in pairs.iter().enumerate() {
                     let bound = closest[k].as_ref().map_or(self.d_safe + reach, |c| c.distance);
-                    if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|lb| lb > bound) {
-                        continue;
-                    }
-                    // A failed query (an unsupported shape pair) would already have failed at
-                    // construction time for these convex shapes; treat it as no contact.
-                    let Some(sd) = self.robot.signed_distance_into(frames, link, obstacle).ok().flatten().filter(|sd| sd.distance <= bound) else {
-                        continue;
-                    };
-                    let c = closest[k].get_or_insert_with(|| Closest { alpha, distance: sd.distance, gradient: vec![0.0; if gradient { dof } else { 0 }] });
-                    (c.alpha, c.distance) = (alpha, sd.distance);
-                    if gradient {
-                        self.robot.distance_gradient_into(frames, link, &sd, &mut c.gradient);
+                    self.improve(frames, link, obstacle, bound, gradient, s as f64 * spacing, &mut closest[k]);
+                }
+            }
+            // The closest approach usually falls between samples: halve the spacing around it a
+            // few times, so that the margin holds along the motion, not only at the samples.
+            if substeps > 0 {
+                for (k, &(link, obstacle)) in pairs.iter().enumerate() {
+                    let mut step = spacing / 2.0;
+                    while let Some(centre) = closest[k].as_ref().map(|c| c.alpha).filter(|_| step > spacing / 16.0) {
+                        for alpha in [centre - step, centre + step].into_iter().filter(|a| (0.0..1.0).contains(a)) {
+                            let frames = self.frames_at(state, t, alpha, &mut q, &mut frames);
+                            let bound = closest[k].as_ref().map_or(f64::INFINITY, |c| c.distance);
+                            self.improve(frames, link, obstacle, bound, gradient, alpha, &mut closest[k]);
+                        }
+                        step /= 2.0;
                     }
                 }
             }
             for c in closest.iter().flatten() {
                 f(t, c);
             }
+        }
+    }
+
+    /// The link frames at fraction `alpha` of the way from waypoint `t` to the next.
+    fn frames_at<'a>(&self, state: &'a TrajectoryState, t: usize, alpha: f64, q: &mut [f64], buffer: &'a mut [Isometry3<f64>]) -> &'a [Isometry3<f64>] {
+        if alpha == 0.0 {
+            return &state.waypoints[t].frames;
+        }
+        for (j, (a, b)) in state.q(t).iter().zip(state.q(t + 1)).enumerate() {
+            q[j] = (1.0 - alpha) * a + alpha * b;
+        }
+        self.robot.fk_into(q, buffer);
+        buffer
+    }
+
+    /// Replaces `closest` by the pair's distance in `frames` if it is below `bound`.
+    #[allow(clippy::too_many_arguments)]
+    fn improve(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle, bound: f64, gradient: bool, alpha: f64, closest: &mut Option<Closest>) {
+        if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|lb| lb > bound) {
+            return;
+        }
+        // A failed query (an unsupported shape pair) would already have failed at construction
+        // time for these convex shapes; treat it as no contact.
+        let Some(sd) = self.robot.signed_distance_into(frames, link, obstacle).ok().flatten().filter(|sd| sd.distance <= bound) else {
+            return;
+        };
+        let dof = self.robot.dof();
+        let c = closest.get_or_insert_with(|| Closest { alpha, distance: sd.distance, gradient: vec![0.0; if gradient { dof } else { 0 }] });
+        (c.alpha, c.distance) = (alpha, sd.distance);
+        if gradient {
+            self.robot.distance_gradient_into(frames, link, &sd, &mut c.gradient);
         }
     }
 }
@@ -101,7 +127,8 @@ impl Cost for Collision {
 
     fn value(&self, state: &TrajectoryState) -> f64 {
         let mut total = 0.0;
-        self.for_each_closest(state, 0.0, false, |_, c| total += (self.d_safe - c.distance).max(0.0));
+        // Pairs just beyond the margin at every sample may still cross it between samples.
+        self.for_each_closest(state, ACTIVATION_M, false, |_, c| total += (self.d_safe - c.distance).max(0.0));
         total
     }
 
