@@ -43,9 +43,20 @@ pub fn signed_distance(
 ) -> Result<SignedDistance> {
     let pose_a = to_pose(&(t_base_a * a.parry_pose()));
     let pose_b = to_pose(&(t_base_b * b.parry_pose()));
-    let contact = query::contact(&pose_a, &**a.parry(), &pose_b, &**b.parry(), PREDICTION_M)
-        .map_err(|_| Error::Geometry(format!("unsupported shape pair: {:?} and {:?}", a.shape(), b.shape())))?
-        .ok_or_else(|| Error::Geometry(format!("shapes more than {PREDICTION_M} m apart")))?;
+    let contact = match (a.support_map(), b.support_map()) {
+        // A pair with a mesh hull goes straight to GJK with the hull's climbing support function;
+        // the others through parry's dispatch.
+        (Some(sa), Some(sb)) if a.is_hull() || b.is_hull() => {
+            let mut contact = query::details::contact_support_map_support_map(&pose_a.inv_mul(&pose_b), sa, sb, PREDICTION_M);
+            if let Some(c) = &mut contact {
+                c.transform_by_mut(&pose_a, &pose_b);
+            }
+            Ok(contact)
+        }
+        _ => query::contact(&pose_a, &**a.parry(), &pose_b, &**b.parry(), PREDICTION_M),
+    }
+    .map_err(|_| Error::Geometry(format!("unsupported shape pair: {:?} and {:?}", a.shape(), b.shape())))?
+    .ok_or_else(|| Error::Geometry(format!("shapes more than {PREDICTION_M} m apart")))?;
     // normal1 points outwards from a towards b; the gradient wants the opposite direction.
     let normal = Unit::try_new(-to_vector(contact.normal1), 1e-12)
         .ok_or_else(|| Error::Geometry("degenerate contact normal".into()))?;

@@ -6,6 +6,7 @@
 
 mod distance;
 mod glam;
+mod hull;
 mod shape;
 
 pub use distance::{SignedDistance, signed_distance};

@@ -3,10 +3,13 @@
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
+use std::sync::Arc;
+
 use parry3d_f64::math::Vector;
-use parry3d_f64::shape::SharedShape;
+use parry3d_f64::shape::{SharedShape, SupportMap};
 
 use super::glam::{to_glam, to_point};
+use super::hull::ClimbingHull;
 use crate::{Error, Result};
 
 /// A convex collision shape in its own frame. Cylinders and capsules run along their frame's z axis,
@@ -122,6 +125,8 @@ pub struct Collider {
     margin: f64,
     /// A sphere enclosing the shape, in the frame it is fixed in: `(centre, radius)`.
     bounding_sphere: (Point3<f64>, f64),
+    /// A mesh hull's vertex graph, for fast support points.
+    climbing: Option<Arc<ClimbingHull>>,
 }
 
 impl Collider {
@@ -131,7 +136,8 @@ impl Collider {
         let parry_pose = pose * correction;
         let sphere = parry.compute_local_bounding_sphere();
         let bounding_sphere = (parry_pose * to_point(sphere.center()), sphere.radius() + margin);
-        Ok(Self { shape, pose, parry, parry_pose, margin, bounding_sphere })
+        let climbing = parry.as_convex_polyhedron().map(|p| Arc::new(ClimbingHull::new(p)));
+        Ok(Self { shape, pose, parry, parry_pose, margin, bounding_sphere, climbing })
     }
 
     /// The shape.
@@ -150,6 +156,21 @@ impl Collider {
 
     pub(crate) fn parry_pose(&self) -> &Isometry3<f64> {
         &self.parry_pose
+    }
+
+    /// Whether the shape is a mesh's convex hull.
+    pub(crate) fn is_hull(&self) -> bool {
+        self.climbing.is_some()
+    }
+
+    /// The support function GJK should use: the climbing one for a hull; none for a sphere,
+    /// which parry's exact formulas handle better.
+    pub(crate) fn support_map(&self) -> Option<&dyn SupportMap> {
+        match &self.climbing {
+            Some(hull) => Some(&**hull),
+            None if self.parry.as_ball().is_some() => None,
+            None => self.parry.as_support_map(),
+        }
     }
 
     pub(crate) fn margin(&self) -> f64 {
