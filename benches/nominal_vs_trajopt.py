@@ -6,7 +6,8 @@ squared joint-velocity cost, the goal as an equality, and a 2.5 cm clearance con
 
 Reports the median solve times (TrajOpt's whole planning call, and its optimizer alone: the
 planning call less the same call with zero SQP iterations) and the minimum clearance of each
-result, measured at and between waypoints (ten configurations per segment) with comoto's distance.
+result, measured at and between waypoints (ten configurations per segment) with comoto's distance,
+and the objective both minimize (the sum of squared joint steps) at each result.
 Target: comoto at least 10x faster than TrajOpt's optimizer, with at least the same clearance.
 
 TrajOpt ships in the PyPI package tesseract-robotics-nanobind, whose wheel needs a newer C++
@@ -131,6 +132,11 @@ def clearance(robot, trajectory, obstacle, between=10):
                for a, b in zip(trajectory[:-1], trajectory[1:]) for s in np.linspace(0, 1, between, endpoint=False) for link in links)
 
 
+def joint_motion(trajectory):
+    """The objective both planners minimize: the sum of squared joint steps (rad^2)."""
+    return float(np.sum(np.diff(np.asarray(trajectory), axis=0) ** 2))
+
+
 def median_time(f, runs):
     times, out = [], None
     for _ in range(runs):
@@ -155,7 +161,7 @@ def main():
         obstacle = comoto.Box([BOX_SIZE] * 3, centre)
         trajopt = TrajOpt(urdf, args.reference / "tesseract/support/urdf/lbr_iiwa_14_r820.srdf", centre)
         print(f"box of {BOX_SIZE} m at {np.round(centre, 3)}; straight-line clearance {clearance(robot, straight, obstacle):.3f} m")
-        print(f"{'':18s}{'median':>11s}{'clearance':>12s}  status")
+        print(f"{'':18s}{'median':>11s}{'clearance':>12s}{'objective':>11s}  status")
         for n in (20, 40):
             planner = comoto.Planner(robot, timesteps=n, joint_limits=(np.full(7, -2 * np.pi), np.full(7, 2 * np.pi)), d_safe=D_SAFE)
 
@@ -168,8 +174,9 @@ def main():
             t_setup, _ = median_time(lambda: (lambda r: (r[0], None))(trajopt.plan(n, max_iter=0)), args.runs)
             t_optimizer = max(t_whole - t_setup, 1e-9)
             c_comoto, c_trajopt = clearance(robot, result.trajectory, obstacle), clearance(robot, trajectory, obstacle)
-            print(f"comoto   T = {n:<4d}{t_comoto * 1e3:9.2f} ms{c_comoto:10.4f} m  {result.status}")
-            print(f"TrajOpt  T = {n:<4d}{t_whole * 1e3:9.2f} ms{c_trajopt:10.4f} m  {'ok' if ok else 'failed'} (optimizer alone {t_optimizer * 1e3:.2f} ms)")
+            print(f"comoto   T = {n:<4d}{t_comoto * 1e3:9.2f} ms{c_comoto:10.4f} m{joint_motion(result.trajectory):11.4f}  {result.status}")
+            print(f"TrajOpt  T = {n:<4d}{t_whole * 1e3:9.2f} ms{c_trajopt:10.4f} m{joint_motion(trajectory):11.4f}  {'ok' if ok else 'failed'}"
+                  f" (optimizer alone {t_optimizer * 1e3:.2f} ms)")
             print(f"  comoto is {t_optimizer / t_comoto:.1f}x faster than TrajOpt's optimizer, {t_whole / t_comoto:.1f}x than its planning call;"
                   f" clearance ratio comoto / TrajOpt = {c_comoto / c_trajopt if c_trajopt > 0 else float('inf'):.2f}"
                   f" (target: >= 10x, clearance >= TrajOpt's)")

@@ -29,10 +29,10 @@ impl Cost for Pull {
 }
 
 /// Settings that stop only when a step would improve the merit by less than 1e-12: the proximal
-/// trust region reaches an optimum in a few steps, not in one, and the default stopping rule
-/// (1e-4) is meant for objectives far from zero.
+/// trust region reaches an optimum in a few steps, not in one, and the default stopping rules
+/// (1e-4, or 0.1 % of the merit) are meant for the planners' objectives, not for exact answers.
 fn precise() -> ScoSettings {
-    ScoSettings { min_approx_improve: 1e-12, ..Default::default() }
+    ScoSettings { min_approx_improve: 1e-12, min_approx_improve_frac: 0.0, ..Default::default() }
 }
 
 fn iiwa() -> Arc<Robot> {
