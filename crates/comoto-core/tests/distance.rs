@@ -112,8 +112,8 @@ fn distance_gradients_match_finite_differences() {
         overlapping += (sd.distance < 0.0) as usize;
         robot.distance_gradient_into(&frames, link, &sd, &mut gradient);
         let distance = |x: &[f64]| robot.signed_distance_into(&robot.fk(x).unwrap(), link, obstacle).unwrap().unwrap().distance;
-        for j in 0..7 {
-            assert_close(gradient[j], central_difference(distance, &q, j, 1e-6), 1e-6, "distance gradient");
+        for (j, g) in gradient.iter().enumerate() {
+            assert_close(*g, central_difference(distance, &q, j, 1e-6), 1e-6, "distance gradient");
         }
     }
     assert!(overlapping >= 3, "the samples must include overlapping cases ({overlapping})");

@@ -85,9 +85,9 @@ fn an_active_joint_limit_gives_the_bounded_least_squares_answer() {
     let mut active = 0;
     for j in 0..7 {
         let expected = bounded_least_squares(start[j], goal[j], target[j], 0.5, limits.lower[j], limits.upper[j], n);
-        for t in 0..n {
+        for (t, e) in expected.iter().enumerate() {
             let q = result.trajectory[t * 7 + j];
-            assert!((q - expected[t]).abs() < 1e-5, "joint {j}, waypoint {t}: {q} vs {}", expected[t]);
+            assert!((q - e).abs() < 1e-5, "joint {j}, waypoint {t}: {q} vs {e}");
             active += ((q - limits.upper[j]).abs() < 1e-7) as usize;
         }
     }
