@@ -61,5 +61,6 @@ fn the_nominal_goes_around_a_box_with_the_margin() {
             }
         }
     }
-    assert!(clearance >= 0.025 - 2e-3, "clearance {clearance}");
+    // Within the optimizer's constraint tolerance (0.1 mm) of the margin.
+    assert!(clearance >= 0.025 - 1e-4, "clearance {clearance}");
 }
