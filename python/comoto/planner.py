@@ -87,7 +87,11 @@ class Planner:
         Dragan's normalized legibility over the candidate goals, or the CoMOTO authors' form.
     visibility_scale : {"diag_norm", "none"}
         Divide the gaze angle by the norm of the head's variances (as the authors), or not.
-    max_iter, trust_box_size : optional optimizer settings (TrajOpt's defaults otherwise).
+    max_iter : int, optional
+        SQP iterations per penalty iteration (TrajOpt's 40 by default).
+    trust_box_size : float, optional
+        Initial trust size (rad): how far a joint may move against a linear model in one step
+        (TrajOpt's 0.1 by default).
     """
 
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits=None, d_safe=0.025,
