@@ -22,6 +22,9 @@ use crate::Robot;
 /// a step brings closer joins the model in time.
 pub const ACTIVATION_M: f64 = 0.05;
 
+/// How many times the spacing is halved around a segment's closest sample.
+const REFINEMENTS: i32 = 3;
+
 /// The collision term.
 #[derive(Debug, Clone)]
 pub struct Collision {
@@ -63,22 +66,20 @@ impl Collision {
             for s in 0..=substeps {
                 let frames = self.frames_at(state, t, s as f64 * spacing, &mut q, &mut frames);
                 for (k, &(link, obstacle)) in pairs.iter().enumerate() {
-                    let bound = closest[k].as_ref().map_or(self.d_safe + reach, |c| c.distance);
-                    self.improve(frames, link, obstacle, bound, gradient, s as f64 * spacing, &mut closest[k]);
+                    self.improve(frames, link, obstacle, self.d_safe + reach, gradient, s as f64 * spacing, &mut closest[k]);
                 }
             }
             // The closest approach usually falls between samples: halve the spacing around it a
             // few times, so that the margin holds along the motion, not only at the samples.
             if substeps > 0 {
                 for (k, &(link, obstacle)) in pairs.iter().enumerate() {
-                    let mut step = spacing / 2.0;
-                    while let Some(centre) = closest[k].as_ref().map(|c| c.alpha).filter(|_| step > spacing / 16.0) {
+                    for level in 1..=REFINEMENTS {
+                        let Some(centre) = closest[k].as_ref().map(|c| c.alpha) else { break };
+                        let step = spacing / f64::from(1 << level);
                         for alpha in [centre - step, centre + step].into_iter().filter(|a| (0.0..1.0).contains(a)) {
                             let frames = self.frames_at(state, t, alpha, &mut q, &mut frames);
-                            let bound = closest[k].as_ref().map_or(f64::INFINITY, |c| c.distance);
-                            self.improve(frames, link, obstacle, bound, gradient, alpha, &mut closest[k]);
+                            self.improve(frames, link, obstacle, f64::INFINITY, gradient, alpha, &mut closest[k]);
                         }
-                        step /= 2.0;
                     }
                 }
             }
@@ -100,9 +101,11 @@ impl Collision {
         buffer
     }
 
-    /// Replaces `closest` by the pair's distance in `frames` if it is below `bound`.
+    /// Replaces `closest` by the pair's distance in `frames` if it is closer, or, with no closest
+    /// approach yet, within `ceiling`.
     #[allow(clippy::too_many_arguments)]
-    fn improve(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle, bound: f64, gradient: bool, alpha: f64, closest: &mut Option<Closest>) {
+    fn improve(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle, ceiling: f64, gradient: bool, alpha: f64, closest: &mut Option<Closest>) {
+        let bound = closest.as_ref().map_or(ceiling, |c| c.distance);
         if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|lb| lb > bound) {
             return;
         }
