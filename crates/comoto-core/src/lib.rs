@@ -16,6 +16,7 @@ pub mod problem;
 pub mod planner;
 pub mod robot;
 pub mod sco;
+pub mod spline;
 pub mod trajectory;
 
 pub use error::{Error, Result};

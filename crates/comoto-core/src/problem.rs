@@ -7,26 +7,34 @@ use crate::costs::Cost;
 use crate::trajectory::{RobotPoints, TrajectoryState};
 use crate::{Error, Result, Robot};
 
-/// Joint limits in force for a plan (rad, rad/s; m and m/s for prismatic joints).
+/// Joint limits in force for a plan (rad, rad/s, rad/s^2; metres for prismatic joints). They hold
+/// for the continuous motion through the waypoints (see the `spline` module).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limits {
     /// Lower position limit per joint.
     pub lower: Vec<f64>,
     /// Upper position limit per joint.
     pub upper: Vec<f64>,
-    /// Velocity limit per joint, or none.
+    /// Velocity limit per joint (`inf` for none), or none at all.
     pub velocity: Option<Vec<f64>>,
+    /// Acceleration limit per joint (`inf` for none), or none at all.
+    pub acceleration: Option<Vec<f64>>,
 }
 
 impl Limits {
-    /// The robot description's position limits, without velocity limits.
+    /// The robot description's position and velocity limits: what a real arm must keep.
     pub fn of(robot: &Robot) -> Self {
-        Self { lower: robot.joints().iter().map(|j| j.lower).collect(), upper: robot.joints().iter().map(|j| j.upper).collect(), velocity: None }
+        Self { velocity: Some(robot.joints().iter().map(|j| j.velocity).collect()), ..Self::positions_of(robot) }
     }
 
-    /// The robot description's position and velocity limits.
-    pub fn with_velocity_of(robot: &Robot) -> Self {
-        Self { velocity: Some(robot.joints().iter().map(|j| j.velocity).collect()), ..Self::of(robot) }
+    /// The robot description's position limits alone.
+    pub fn positions_of(robot: &Robot) -> Self {
+        Self {
+            lower: robot.joints().iter().map(|j| j.lower).collect(),
+            upper: robot.joints().iter().map(|j| j.upper).collect(),
+            velocity: None,
+            acceleration: None,
+        }
     }
 }
 
@@ -78,10 +86,12 @@ impl Problem {
         if let Some(j) = (0..dof).find(|&j| limits.lower[j] > limits.upper[j]) {
             return Err(Error::argument("joint_limits", format!("joint {j}: lower {} > upper {}", limits.lower[j], limits.upper[j])));
         }
-        if let Some(v) = &limits.velocity {
-            check_vector("velocity_limits", v, dof)?;
-            if let Some(j) = v.iter().position(|v| *v <= 0.0) {
-                return Err(Error::argument("velocity_limits", format!("joint {j}: must be positive, got {}", v[j])));
+        for (name, rates) in [("velocity_limits", &limits.velocity), ("acceleration_limits", &limits.acceleration)] {
+            if let Some(v) = rates {
+                check_vector(name, v, dof)?;
+                if let Some(j) = v.iter().position(|v| *v <= 0.0) {
+                    return Err(Error::argument(name, format!("joint {j}: must be positive, got {}", v[j])));
+                }
             }
         }
         Ok(())

@@ -44,7 +44,7 @@ fn smoothness_alone_gives_the_straight_line() {
     let robot = iiwa();
     let mut rng = Rng::new(1);
     let (start, goal) = (rng.configuration(&robot), rng.configuration(&robot));
-    let mut problem = Problem::new(robot.clone(), 20, 0.1, start, goal, Limits::of(&robot)).unwrap();
+    let mut problem = Problem::new(robot.clone(), 20, 0.1, start, goal, Limits::positions_of(&robot)).unwrap();
     problem.add_cost(1.0, Box::new(Smoothness)).unwrap();
     let line = problem.straight_line();
     // Start from a wiggly trajectory inside the limits.
@@ -56,8 +56,9 @@ fn smoothness_alone_gives_the_straight_line() {
     }
 }
 
-/// Projected Gauss-Seidel on `sum_t |q_{t+1} - q_t|^2 + w sum_t |q_t - p|^2` within bounds, one
-/// joint at a time (the problem separates by joint): an independent bounded least-squares solve.
+/// Projected Gauss-Seidel on `sum_t |q_{t+1} - q_t|^2 + w sum_t |q_t - p|^2` within bounds at the
+/// waypoints, one joint at a time (the problem separates by joint): an independent bounded
+/// least-squares solve.
 fn bounded_least_squares(start: f64, goal: f64, target: f64, w: f64, lower: f64, upper: f64, n: usize) -> Vec<f64> {
     let mut q: Vec<f64> = (0..n).map(|t| start + (goal - start) * t as f64 / (n - 1) as f64).collect();
     for _ in 0..20_000 {
@@ -69,27 +70,33 @@ fn bounded_least_squares(start: f64, goal: f64, target: f64, w: f64, lower: f64,
     q
 }
 
+/// `sum_t |q_{t+1} - q_t|^2 + w sum_t |q_t - p|^2` of one joint's waypoints.
+fn pulled_velocity_cost(q: &[f64], target: f64, w: f64) -> f64 {
+    q.windows(2).map(|p| (p[1] - p[0]).powi(2)).sum::<f64>() + w * q.iter().map(|v| (v - target).powi(2)).sum::<f64>()
+}
+
 #[test]
-fn an_active_joint_limit_gives_the_bounded_least_squares_answer() {
+fn an_active_joint_limit_holds_along_the_motion_at_little_cost() {
     let robot = iiwa();
     let n = 12;
     let start = vec![0.0; 7];
     let goal = vec![0.5; 7];
     let target: Vec<f64> = (0..7).map(|j| if j % 2 == 0 { 3.5 } else { -0.3 }).collect();
-    let mut problem = Problem::new(robot.clone(), n, 0.1, start.clone(), goal.clone(), Limits::of(&robot)).unwrap();
+    let limits = Limits::positions_of(&robot);
+    let mut problem = Problem::new(robot.clone(), n, 0.1, start.clone(), goal.clone(), limits.clone()).unwrap();
     problem.add_cost(1.0, Box::new(JointVelocity)).unwrap();
     problem.add_cost(0.5, Box::new(Pull(target.clone()))).unwrap();
     let result = solve(&problem, None, &precise()).unwrap();
     assert_eq!(result.status, ScoStatus::Converged);
-    let limits = Limits::of(&robot);
+    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &limits), None);
     let mut active = 0;
     for j in 0..7 {
-        let expected = bounded_least_squares(start[j], goal[j], target[j], 0.5, limits.lower[j], limits.upper[j], n);
-        for (t, e) in expected.iter().enumerate() {
-            let q = result.trajectory[t * 7 + j];
-            assert!((q - e).abs() < 1e-5, "joint {j}, waypoint {t}: {q} vs {e}");
-            active += ((q - limits.upper[j]).abs() < 1e-7) as usize;
-        }
+        // Keeping the limit between waypoints too costs a little more than keeping it at them.
+        let at_waypoints = bounded_least_squares(start[j], goal[j], target[j], 0.5, limits.lower[j], limits.upper[j], n);
+        let q: Vec<f64> = (0..n).map(|t| result.trajectory[t * 7 + j]).collect();
+        let (bound, cost) = (pulled_velocity_cost(&at_waypoints, target[j], 0.5), pulled_velocity_cost(&q, target[j], 0.5));
+        assert!(cost >= bound - 1e-9 && cost <= 1.02 * bound, "joint {j}: {cost} against the waypoint-only {bound}");
+        active += q.iter().filter(|v| (*v - limits.upper[j]).abs() < 1e-5).count();
     }
     assert!(active > 10, "the limits must be active ({active})");
 }
@@ -119,4 +126,54 @@ fn bad_problems_are_refused_naming_the_argument() {
     let mut problem = Problem::new(robot.clone(), 20, 0.1, vec![0.0; 7], vec![0.0; 7], limits.clone()).unwrap();
     assert!(problem.add_cost(0.0, Box::new(Smoothness)).unwrap_err().to_string().starts_with("weights.smoothness:"));
     assert!(problem.add_cost(-1.0, Box::new(Smoothness)).is_err());
+}
+
+/// The largest speed along the spline through `x`, relative to the limits, from its samples 1 ms
+/// apart (the knot velocities are checked against the spline's own continuity elsewhere).
+fn sampled_peak_ratio(x: &[f64], dof: usize, dt: f64, limits: &[f64]) -> f64 {
+    let v = comoto_core::spline::knot_velocities(x, dof, dt);
+    let samples = (dt / 1e-3).round() as usize;
+    let mut peak: f64 = 0.0;
+    for k in 0..x.len() / dof - 1 {
+        for j in 0..dof {
+            let (a, b) = (k * dof + j, (k + 1) * dof + j);
+            for s in 0..=samples {
+                let tau = s as f64 / samples as f64;
+                // The derivative of the cubic Hermite segment.
+                let h00 = 6.0 * tau * tau - 6.0 * tau;
+                let h10 = 3.0 * tau * tau - 4.0 * tau + 1.0;
+                let h11 = 3.0 * tau * tau - 2.0 * tau;
+                let speed = (h00 * x[a] - h00 * x[b]) / dt + h10 * v[a] + h11 * v[b];
+                peak = peak.max(speed.abs() / limits[j]);
+            }
+        }
+    }
+    peak
+}
+
+#[test]
+fn velocity_and_acceleration_limits_hold_along_the_motion() {
+    let robot = iiwa();
+    let (start, goal) = (vec![-2.5, -0.5, 1.0, -1.2, 0.8, 1.5, -2.0], vec![2.5, 1.0, -1.0, 1.2, -1.0, -1.5, 2.0]);
+    let mut limits = Limits::of(&robot);
+    limits.acceleration = Some(vec![5.0; 7]);
+    let mut problem = Problem::new(robot.clone(), 40, 0.1, start, goal, limits.clone()).unwrap();
+    problem.add_cost(1.0, Box::new(JointVelocity)).unwrap();
+    // The straight line takes a1 5 rad in 3.9 s: beyond its limit with the spline at rest at both
+    // ends, and at 73 rad/s^2 at the start.
+    let line = problem.straight_line();
+    let speed = limits.velocity.as_ref().unwrap();
+    assert!(sampled_peak_ratio(&line, 7, 0.1, speed) > 1.05);
+    let result = solve(&problem, None, &precise()).unwrap();
+    assert_eq!(result.status, ScoStatus::Converged);
+    let peak = sampled_peak_ratio(&result.trajectory, 7, 0.1, speed);
+    assert!(peak <= 1.0 + 1e-6 && peak > 0.9, "peak speed ratio {peak}");
+    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &limits), None);
+    assert_eq!(&result.trajectory[39 * 7..], problem.goal());
+
+    // Too far for the time given.
+    let short = Problem::new(robot.clone(), 5, 0.1, problem.start().to_vec(), problem.goal().to_vec(), limits).unwrap();
+    let mut short = short;
+    short.add_cost(1.0, Box::new(JointVelocity)).unwrap();
+    assert_eq!(solve(&short, None, &ScoSettings::default()).unwrap().status, ScoStatus::LimitsInfeasible);
 }

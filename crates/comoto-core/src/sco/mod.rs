@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use crate::costs::ConvexModel;
 use crate::problem::Problem;
+use crate::spline;
 use crate::trajectory::TrajectoryState;
 use crate::{Error, Result};
 use qp::{Qp, QpOutcome};
@@ -107,6 +108,11 @@ pub enum ScoStatus {
     ConstraintsViolated,
     /// Clarabel could not solve a subproblem; the best trajectory so far is returned.
     QpFailed(String),
+    /// No motion from the start to the goal in the time given keeps the limits; the initial
+    /// trajectory is returned.
+    LimitsInfeasible,
+    /// The result breaks a limit in force (which, where and by how much).
+    LimitsViolated(String),
 }
 
 impl ScoStatus {
@@ -157,6 +163,14 @@ fn merit_parts(problem: &Problem, state: &TrajectoryState) -> (f64, f64) {
     (costs, violation)
 }
 
+/// The result of a solve that never started.
+fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut TrajectoryState, started: Instant) -> ScoResult {
+    state.update(problem.robot(), problem.points(), &x);
+    let (objective, constraint_violation) = merit_parts(problem, state);
+    let timings = Timings { total_s: started.elapsed().as_secs_f64(), ..Timings::default() };
+    ScoResult { costs: problem.term_values(state), trajectory: x, status, iterations: 0, qp_solves: 1, objective, constraint_violation, timings }
+}
+
 /// Optimizes `problem` from `initial` (by default the joint-space straight line from start to goal).
 pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings) -> Result<ScoResult> {
     settings.validate()?;
@@ -172,9 +186,19 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     // The start and goal are fixed; the initial trajectory must agree with them.
     x[..dof].copy_from_slice(problem.start());
     x[(n - 1) * dof..].copy_from_slice(problem.goal());
+    let mut model = ConvexModel::new(dof, n);
+    // The steps keep the limits, and are measured from an initial trajectory that keeps them too:
+    // one that does not is first moved to the nearest that does.
+    if spline::limit_violation(&x, dof, problem.dt_s(), problem.limits()).is_some() {
+        let mut projection = Qp::new(problem, settings.qp_max_iter);
+        projection.guard_all();
+        match projection.solve(problem, &model, &x, 1.0) {
+            QpOutcome::Step(step) => x.iter_mut().zip(&step).for_each(|(a, d)| *a += d),
+            QpOutcome::Failed(_) => return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible, &mut state, started)),
+        }
+    }
     state.update(problem.robot(), problem.points(), &x);
     let mut candidate = state.clone();
-    let mut model = ConvexModel::new(dof, n);
     let mut qp = Qp::new(problem, settings.qp_max_iter);
 
     let mut trust = settings.trust_box_size;
@@ -248,6 +272,10 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         }
         mu *= settings.merit_coeff_increase_ratio;
         trust = trust.max(settings.min_trust_box_size / settings.trust_shrink_ratio * 1.5);
+    }
+    if let (true, Some(v)) = (status.is_success(), spline::limit_violation(&x, dof, problem.dt_s(), problem.limits())) {
+        let joint = &problem.robot().joints()[v.joint].name;
+        status = ScoStatus::LimitsViolated(format!("joint '{joint}' {} {:.9} beyond {} at {:.4} s", v.quantity, v.value, v.limit, v.time_s));
     }
     timings.total_s = started.elapsed().as_secs_f64();
     Ok(ScoResult {

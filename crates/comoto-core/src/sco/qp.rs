@@ -6,20 +6,26 @@
 //! moves by at most the trust size `s`, as in TrajOpt's box `|delta|_inf <= s`. This departs from
 //! TrajOpt (and the spec) on purpose: a box puts two rows per variable in the subproblem and
 //! every step on its boundary, and Clarabel then needs about ten interior-point iterations; with
-//! no rows near their bounds it needs one or two. Joint limits are rows only for the variables
-//! within reach of one ([`GUARD`] trust sizes), or that a step has pushed past one; once guarded,
-//! a variable stays so for the rest of the solve, which keeps the pattern.
+//! no rows near their bounds it needs one or two.
 //!
-//! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
-//! slack per hinge and one per norm. Rows, in cone order: the joint limits of guarded variables,
-//! joint velocity limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a second-order cone
-//! `(s, c + J delta)` per norm.
+//! Limits hold for the spline through the waypoints (the `spline` module): the knot velocities
+//! are variables tied to the waypoints by the spline's continuity rows, and the limits bound the
+//! control points of every segment. Position limits are rows only at the knots within reach of
+//! one ([`GUARD`] trust sizes), or that a step has pushed past one; once guarded, a knot stays so
+//! for the rest of the solve, which keeps the pattern.
+//!
+//! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), the
+//! velocities of the same knots (the spline is at rest at both ends), then one slack per hinge and
+//! one per norm. Rows, in cone order: the spline's continuity, the position limits of guarded
+//! knots, velocity and acceleration limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a
+//! second-order cone `(s, c + J delta)` per norm.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use crate::costs::{BANDWIDTH, ConvexModel};
 use crate::problem::Problem;
+use crate::spline;
 
 /// A variable's joint limits become rows of the subproblem once it is within this many trust
 /// sizes of one.
@@ -98,6 +104,11 @@ pub(crate) enum QpOutcome {
     Failed(SolverStatus),
 }
 
+/// Limit rows keep this far inside position limits (rad or m) and this fraction inside rate
+/// limits, so that Clarabel's tolerance cannot take a solution past them.
+const POSITION_MARGIN: f64 = 1e-6;
+const RATE_MARGIN: f64 = 1e-6;
+
 /// The reusable subproblem of a [`Problem`].
 pub(crate) struct Qp {
     dof: usize,
@@ -111,9 +122,14 @@ pub(crate) struct Qp {
     patterns: Option<(Pattern, Pattern)>,
     solver: Option<DefaultSolver<f64>>,
     settings: DefaultSettings<f64>,
-    /// Free variables whose joint limits are rows.
+    /// Free knots whose position limits are rows.
     guarded: Vec<bool>,
+    /// The knot velocities of the last solution.
+    velocities: Vec<f64>,
 }
+
+/// A linear form over the subproblem's columns; `None` stands for a fixed quantity.
+type Entries = [(Option<usize>, f64)];
 
 impl Qp {
     pub fn new(problem: &Problem, max_iter: u32) -> Self {
@@ -132,10 +148,11 @@ impl Qp {
             .iterative_refinement_enable(false)
             .build()
             .expect("valid Clarabel settings");
+        let n_free = (n_timesteps - 2) * dof;
         Self {
             dof,
             n_timesteps,
-            n_free: (n_timesteps - 2) * dof,
+            n_free,
             p: Triplets::default(),
             a: Triplets::default(),
             q: Vec::new(),
@@ -144,36 +161,60 @@ impl Qp {
             patterns: None,
             solver: None,
             settings,
-            guarded: vec![false; (n_timesteps - 2) * dof],
+            guarded: vec![false; n_free],
+            velocities: vec![0.0; n_free],
         }
     }
 
-    /// Column of trajectory index `i`, or `None` at the fixed waypoints.
+    /// Guards every knot: the subproblem then keeps every position limit.
+    pub fn guard_all(&mut self) {
+        self.guarded.fill(true);
+    }
+
+    /// Column of the step of trajectory index `i`, or `None` at the fixed waypoints.
     fn column(&self, i: usize) -> Option<usize> {
         let t = i / self.dof;
         (t > 0 && t + 1 < self.n_timesteps).then(|| i - self.dof)
     }
 
+    /// Column of the knot velocity of trajectory index `i`, or `None` at the ends (at rest).
+    fn velocity_column(&self, i: usize) -> Option<usize> {
+        self.column(i).map(|c| c + self.n_free)
+    }
+
+    /// The three positions a knot's limits bound, as forms in its step and velocity: the
+    /// waypoint and the inner control points of the segments on either side.
+    fn knot_points(&self) -> [f64; 3] {
+        let [after, before] = spline::position_controls(1.0);
+        [0.0, before[3], after[2]]
+    }
+
     /// Minimizes `model` plus the proximal term of trust size `trust` over steps from `x` that
     /// respect the problem's limits.
     pub fn solve(&mut self, problem: &Problem, model: &ConvexModel, x: &[f64], trust: f64) -> QpOutcome {
-        let (dof, n_free) = (self.dof, self.n_free);
+        let (dof, dt) = (self.dof, problem.dt_s());
         let limits = problem.limits();
-        for i in 0..n_free {
-            let (j, xi) = (i % dof, x[dof + i]);
-            self.guarded[i] |= limits.upper[j] - xi < GUARD * trust || xi - limits.lower[j] < GUARD * trust;
+        let points = self.knot_points();
+        let velocities = spline::knot_velocities(x, dof, dt);
+        let near = |j: usize, q: f64, v: f64, reach: f64| {
+            points.iter().any(|c| {
+                let p = q + c * dt * v;
+                limits.upper[j] - p < reach || p - limits.lower[j] < reach
+            })
+        };
+        for i in 0..self.n_free {
+            self.guarded[i] |= near(i % dof, x[dof + i], velocities[dof + i], GUARD * trust);
         }
         loop {
             let step = match self.solve_guarded(problem, model, x, trust) {
                 Ok(step) => step,
                 Err(status) => return QpOutcome::Failed(status),
             };
-            // An unguarded variable pushed past a limit is guarded and the step solved again.
+            // An unguarded knot pushed past a limit is guarded and the step solved again.
             let mut overshoot = false;
-            for (i, guarded) in self.guarded.iter_mut().enumerate().filter(|(_, g)| !**g) {
-                let (j, next) = (i % dof, x[dof + i] + step[dof + i]);
-                if next > limits.upper[j] || next < limits.lower[j] {
-                    *guarded = true;
+            for i in 0..self.n_free {
+                if !self.guarded[i] && near(i % dof, x[dof + i] + step[dof + i], self.velocities[i], 0.0) {
+                    self.guarded[i] = true;
                     overshoot = true;
                 }
             }
@@ -213,16 +254,41 @@ impl Qp {
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let mut step = vec![0.0; self.n_timesteps * self.dof];
-                step[self.dof..self.dof + self.n_free].copy_from_slice(&solver.solution.x[..self.n_free]);
+                let (n_free, dof) = (self.n_free, self.dof);
+                let mut step = vec![0.0; self.n_timesteps * dof];
+                step[dof..dof + n_free].copy_from_slice(&solver.solution.x[..n_free]);
+                self.velocities.copy_from_slice(&solver.solution.x[n_free..2 * n_free]);
                 Ok(step)
             }
             status => Err(status),
         }
     }
 
+    /// Adds the rows `lower <= constant + entries . z <= upper`, leaving out an infinite side.
+    fn push_bounds(&mut self, row: &mut usize, entries: &Entries, constant: f64, lower: f64, upper: f64) {
+        for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
+            if bound.is_finite() {
+                for &(column, coefficient) in entries {
+                    if let Some(c) = column {
+                        self.a.push(*row, c, sign * coefficient);
+                    }
+                }
+                self.b.push(bound - sign * constant);
+                *row += 1;
+            }
+        }
+    }
+
+    /// A segment form of joint `j` between waypoints `k` and `k + 1` over the subproblem's
+    /// columns, and its constant part at `x`.
+    fn segment(&self, form: spline::SegmentForm, x: &[f64], k: usize, j: usize) -> ([(Option<usize>, f64); 4], f64) {
+        let (a, b) = (k * self.dof + j, (k + 1) * self.dof + j);
+        let entries = [(self.column(a), form[0]), (self.column(b), form[1]), (self.velocity_column(a), form[2]), (self.velocity_column(b), form[3])];
+        (entries, form[0] * x[a] + form[1] * x[b])
+    }
+
     fn assemble(&mut self, problem: &Problem, model: &ConvexModel, x: &[f64], trust: f64) {
-        let (dof, n) = (self.dof, self.n_timesteps);
+        let (dof, n, dt) = (self.dof, self.n_timesteps, problem.dt_s());
         let n_free = self.n_free;
         let n_hinges = model.hinges.len();
         self.p.clear();
@@ -256,41 +322,73 @@ impl Qp {
             self.p.push(i, i, g.abs().max(floor) / trust);
         }
         self.q.extend_from_slice(&model.gradient[dof..dof + n_free]);
+        self.q.extend(std::iter::repeat_n(0.0, n_free));
         self.q.extend(model.hinges.iter().map(|h| h.weight));
         self.q.extend(model.norms.iter().map(|s| s.weight));
 
-        let limits = problem.limits();
+        // The knot velocities make the spline through x + delta twice differentiable.
         let mut row = 0;
-        for i in (0..n_free).filter(|&i| self.guarded[i]) {
-            let (j, xi) = (i % dof, x[dof + i]);
-            self.a.push(row, i, 1.0);
-            self.b.push((limits.upper[j] - xi).max(0.0));
-            self.a.push(row + 1, i, -1.0);
-            self.b.push((xi - limits.lower[j]).max(0.0));
-            row += 2;
+        for t in 1..n - 1 {
+            for j in 0..dof {
+                let i = t * dof + j;
+                let [before, at, after] = spline::KNOT_CONTINUITY;
+                let entries = [
+                    (self.velocity_column(i - dof), before),
+                    (self.velocity_column(i), at),
+                    (self.velocity_column(i + dof), after),
+                    (self.column(i + dof), -3.0 / dt),
+                    (self.column(i - dof), 3.0 / dt),
+                ];
+                for (column, coefficient) in entries {
+                    if let Some(c) = column {
+                        self.a.push(row, c, coefficient);
+                    }
+                }
+                self.b.push(spline::knot_continuity_rhs(x, dof, dt, t, j));
+                row += 1;
+            }
         }
-        // |x_{t+1} + d_{t+1} - x_t - d_t| <= v dt.
+        self.cones.push(SupportedConeT::ZeroConeT(row));
+        let first_inequality = row;
+
+        let limits = problem.limits();
+        let points = self.knot_points();
+        for i in 0..n_free {
+            if !self.guarded[i] {
+                continue;
+            }
+            let (j, xi) = (i % dof, x[dof + i]);
+            for c in points {
+                let entries = [(Some(i), 1.0), (Some(n_free + i), c * dt)];
+                self.push_bounds(&mut row, &entries, xi, limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
+            }
+        }
         if let Some(v) = &limits.velocity {
-            for t in 0..n - 1 {
+            for i in 0..n_free {
+                let bound = v[i % dof] * (1.0 - RATE_MARGIN);
+                self.push_bounds(&mut row, &[(Some(n_free + i), 1.0)], 0.0, -bound, bound);
+            }
+            for k in 0..n - 1 {
                 for (j, v_max) in v.iter().enumerate() {
-                    let (a, b) = (t * dof + j, (t + 1) * dof + j);
-                    let reach = v_max * problem.dt_s();
-                    let gap = x[b] - x[a];
-                    for (sign, bound) in [(1.0, reach - gap), (-1.0, reach + gap)] {
-                        if let Some(c) = self.column(b) {
-                            self.a.push(row, c, sign);
-                        }
-                        if let Some(c) = self.column(a) {
-                            self.a.push(row, c, -sign);
-                        }
-                        self.b.push(bound);
-                        row += 1;
+                    let (entries, constant) = self.segment(spline::velocity_control(dt), x, k, j);
+                    let bound = v_max * (1.0 - RATE_MARGIN);
+                    self.push_bounds(&mut row, &entries, constant, -bound, bound);
+                }
+            }
+        }
+        if let Some(a) = &limits.acceleration {
+            for k in 0..n - 1 {
+                for (j, a_max) in a.iter().enumerate() {
+                    for form in spline::acceleration_ends(dt) {
+                        let (entries, constant) = self.segment(form, x, k, j);
+                        let bound = a_max * (1.0 - RATE_MARGIN);
+                        self.push_bounds(&mut row, &entries, constant, -bound, bound);
                     }
                 }
             }
         }
         for (k, h) in model.hinges.iter().enumerate() {
-            let slack = n_free + k;
+            let slack = 2 * n_free + k;
             for &(i, coefficient) in &h.entries {
                 if let Some(c) = self.column(i) {
                     self.a.push(row, c, coefficient);
@@ -302,9 +400,9 @@ impl Qp {
             self.b.push(0.0);
             row += 2;
         }
-        self.cones.push(SupportedConeT::NonnegativeConeT(row));
+        self.cones.push(SupportedConeT::NonnegativeConeT(row - first_inequality));
         for (k, s) in model.norms.iter().enumerate() {
-            self.a.push(row, n_free + n_hinges + k, -1.0);
+            self.a.push(row, 2 * n_free + n_hinges + k, -1.0);
             self.b.push(0.0);
             for &(i, column) in &s.entries {
                 if let Some(c) = self.column(i) {

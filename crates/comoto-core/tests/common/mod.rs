@@ -49,7 +49,7 @@ pub const Q_FAR: [f64; 7] = [-0.39022, 1.75010, 0.84033, -0.22925, 2.85069, -1.4
 
 pub fn paper_limits() -> comoto_core::Limits {
     let tau = std::f64::consts::TAU;
-    comoto_core::Limits { lower: vec![-tau; 7], upper: vec![tau; 7], velocity: None }
+    comoto_core::Limits { lower: vec![-tau; 7], upper: vec![tau; 7], velocity: None, acceleration: None }
 }
 
 /// A person reaching across the robot's path, in the robot's base frame: the right palm moves

@@ -1,0 +1,181 @@
+//! The motion a plan stands for between its waypoints: the C2 cubic spline through them, at rest
+//! at the start and at the goal (a clamped spline, as scipy's `CubicSpline(bc_type="clamped")`).
+//!
+//! A segment from waypoint `k` to `k + 1` is a cubic Bezier curve in time; its position, velocity
+//! and acceleration each stay within the convex hull of their control points. The optimizer bounds
+//! those control points, which are linear in the waypoints and the knot velocities, so that limits
+//! hold for the whole continuous motion, not only at the waypoints. Velocity bounds of this kind
+//! are exact for a segment of constant speed and conservative otherwise.
+
+use crate::problem::Limits;
+
+/// A quantity of one segment as a linear form in `(q_k, q_{k+1}, v_k, v_{k+1})`.
+pub type SegmentForm = [f64; 4];
+
+/// The inner position control points of a segment `dt` long.
+pub fn position_controls(dt: f64) -> [SegmentForm; 2] {
+    [[1.0, 0.0, dt / 3.0, 0.0], [0.0, 1.0, 0.0, -dt / 3.0]]
+}
+
+/// The middle velocity control point of a segment (the outer two are the knot velocities).
+pub fn velocity_control(dt: f64) -> SegmentForm {
+    [-3.0 / dt, 3.0 / dt, -1.0, -1.0]
+}
+
+/// The acceleration at both ends of a segment (it is linear in between).
+pub fn acceleration_ends(dt: f64) -> [SegmentForm; 2] {
+    let (a, b) = (6.0 / (dt * dt), 2.0 / dt);
+    [[-a, a, -2.0 * b, -b], [a, -a, b, 2.0 * b]]
+}
+
+/// Continuity of acceleration at an inner knot `t`: `sum c_i v_i = 3 (q_{t+1} - q_{t-1}) / dt` with
+/// these coefficients on `(v_{t-1}, v_t, v_{t+1})`.
+pub const KNOT_CONTINUITY: [f64; 3] = [1.0, 4.0, 1.0];
+
+/// The right-hand side of [`KNOT_CONTINUITY`] at knot `t` of joint `j`.
+pub fn knot_continuity_rhs(x: &[f64], dof: usize, dt: f64, t: usize, j: usize) -> f64 {
+    3.0 * (x[(t + 1) * dof + j] - x[(t - 1) * dof + j]) / dt
+}
+
+/// The knot velocities of the spline through `x` (`n x dof`, row-major), zero at both ends.
+pub fn knot_velocities(x: &[f64], dof: usize, dt: f64) -> Vec<f64> {
+    let n = x.len() / dof;
+    let mut v = vec![0.0; x.len()];
+    // Thomas' algorithm on the inner knots, one joint at a time.
+    let mut diagonal = vec![0.0; n];
+    let [sub, main, sup] = KNOT_CONTINUITY;
+    for j in 0..dof {
+        for t in 1..n - 1 {
+            let rhs = knot_continuity_rhs(x, dof, dt, t, j);
+            if t == 1 {
+                diagonal[t] = main;
+                v[t * dof + j] = rhs;
+            } else {
+                let factor = sub / diagonal[t - 1];
+                diagonal[t] = main - factor * sup;
+                v[t * dof + j] = rhs - factor * v[(t - 1) * dof + j];
+            }
+        }
+        for t in (1..n - 1).rev() {
+            let next = if t + 2 < n { v[(t + 1) * dof + j] } else { 0.0 };
+            v[t * dof + j] = (v[t * dof + j] - sup * next) / diagonal[t];
+        }
+    }
+    v
+}
+
+/// Which limit a motion breaks first, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitViolation {
+    /// Joint index.
+    pub joint: usize,
+    /// Time from the start (s).
+    pub time_s: f64,
+    /// `"position"`, `"velocity"` or `"acceleration"`.
+    pub quantity: &'static str,
+    /// The value reached.
+    pub value: f64,
+    /// The limit it breaks.
+    pub limit: f64,
+}
+
+/// Position limits hold to this (rad or m).
+pub const POSITION_TOLERANCE: f64 = 1e-9;
+/// Velocity and acceleration limits hold to this fraction.
+pub const RATE_TOLERANCE: f64 = 1e-6;
+
+/// The first limit of `limits` that the spline through `x` breaks anywhere along its segments,
+/// found at the exact extrema of each cubic.
+pub fn limit_violation(x: &[f64], dof: usize, dt: f64, limits: &Limits) -> Option<LimitViolation> {
+    let v = knot_velocities(x, dof, dt);
+    let n = x.len() / dof;
+    for k in 0..n - 1 {
+        for j in 0..dof {
+            let (a, b) = (k * dof + j, (k + 1) * dof + j);
+            // q(tau) = c0 + c1 tau + c2 tau^2 + c3 tau^3 on tau in [0, 1].
+            let delta = x[b] - x[a];
+            let (c0, c1) = (x[a], dt * v[a]);
+            let c2 = 3.0 * delta - 2.0 * dt * v[a] - dt * v[b];
+            let c3 = -2.0 * delta + dt * v[a] + dt * v[b];
+            let position = |s: f64| c0 + s * (c1 + s * (c2 + s * c3));
+            let velocity = |s: f64| (c1 + s * (2.0 * c2 + s * 3.0 * c3)) / dt;
+            let acceleration = |s: f64| (2.0 * c2 + 6.0 * c3 * s) / (dt * dt);
+            let at = |s: f64, quantity, value, limit| Some(LimitViolation { joint: j, time_s: (k as f64 + s) * dt, quantity, value, limit });
+            let inner = |s: f64| s > 0.0 && s < 1.0;
+            let mut stationary = quadratic_roots(3.0 * c3, 2.0 * c2, c1);
+            stationary.retain(|s| inner(*s));
+            for s in stationary.into_iter().chain([0.0, 1.0]) {
+                let q = position(s);
+                if q > limits.upper[j] + POSITION_TOLERANCE {
+                    return at(s, "position", q, limits.upper[j]);
+                }
+                if q < limits.lower[j] - POSITION_TOLERANCE {
+                    return at(s, "position", q, limits.lower[j]);
+                }
+            }
+            if let Some(vmax) = &limits.velocity {
+                let vertex = if c3 != 0.0 { -c2 / (3.0 * c3) } else { 0.0 };
+                for s in [0.0, 1.0, vertex].into_iter().filter(|s| (0.0..=1.0).contains(s)) {
+                    if velocity(s).abs() > vmax[j] * (1.0 + RATE_TOLERANCE) {
+                        return at(s, "velocity", velocity(s), vmax[j]);
+                    }
+                }
+            }
+            if let Some(amax) = &limits.acceleration {
+                for s in [0.0, 1.0] {
+                    if acceleration(s).abs() > amax[j] * (1.0 + RATE_TOLERANCE) {
+                        return at(s, "acceleration", acceleration(s), amax[j]);
+                    }
+                }
+            }
+        }
+    }
+    None
+}
+
+/// The real roots of `a s^2 + b s + c`.
+fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    if a.abs() < 1e-300 {
+        return if b != 0.0 { vec![-c / b] } else { Vec::new() };
+    }
+    let discriminant = b * b - 4.0 * a * c;
+    if discriminant < 0.0 {
+        return Vec::new();
+    }
+    // The form without cancellation.
+    let q = -0.5 * (b + b.signum() * discriminant.sqrt());
+    if q == 0.0 { vec![0.0] } else { vec![q / a, c / q] }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The knot velocities satisfy the continuity of acceleration they are solved from.
+    #[test]
+    fn knot_velocities_make_acceleration_continuous() {
+        let (dof, dt) = (2, 0.1);
+        let x: Vec<f64> = (0..12).map(|k| ((k * 7 % 5) as f64 * 0.3).sin()).collect();
+        let v = knot_velocities(&x, dof, dt);
+        let n = x.len() / dof;
+        for t in 1..n - 1 {
+            for j in 0..dof {
+                let seg = |k: usize| [x[k * dof + j], x[(k + 1) * dof + j], v[k * dof + j], v[(k + 1) * dof + j]];
+                let dot = |f: SegmentForm, s: [f64; 4]| f.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+                let [_, end] = acceleration_ends(dt);
+                let [start, _] = acceleration_ends(dt);
+                assert!((dot(end, seg(t - 1)) - dot(start, seg(t))).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn quadratic_roots_are_roots() {
+        for (a, b, c) in [(1.0, -3.0, 2.0), (2.0, 1e8, 1.0), (0.0, 2.0, -1.0)] {
+            for s in quadratic_roots(a, b, c) {
+                assert!((a * s * s + b * s + c).abs() < 1e-9 * (1.0 + b.abs() * s.abs()), "{a} {b} {c}: {s}");
+            }
+        }
+        assert!(quadratic_roots(1.0, 0.0, 1.0).is_empty());
+    }
+}
