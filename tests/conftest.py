@@ -61,7 +61,7 @@ def person():
 def paper_planner():
     import comoto
 
-    return comoto.Planner(comoto.Robot.iiwa14(), joint_limits=PAPER_LIMITS)
+    return comoto.Planner(comoto.Robot.iiwa14(), joint_limits=PAPER_LIMITS, velocity_limits=None)
 
 
 DATA = SHARED / "data" / "luo_berenson_reaching"

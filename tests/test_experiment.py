@@ -67,7 +67,7 @@ def test_visibility_angle_and_dst_percentages():
 
 def test_robot_timeline_follows_the_waypoints_and_holds_the_last():
     trajectory = np.linspace(0, 1, 20)[:, None] * np.ones(7)
-    q = metrics.robot_timeline(trajectory, 250)
+    q = metrics.robot_timeline(comoto.Trajectory.from_array(trajectory, 0.1), 250)
     np.testing.assert_allclose(q[::10][:20], trajectory, atol=1e-12)
     np.testing.assert_allclose(q[190:], np.ones((60, 7)))
 
@@ -81,17 +81,18 @@ def iiwa_points():
 
 def test_speed_adjusted_runs_at_full_speed_when_far_and_stops_in_the_way(iiwa_points):
     robot, points = iiwa_points
-    nominal = np.linspace(Q_START, Q_FAR, 20)
+    nominal = comoto.Trajectory.from_array(np.linspace(Q_START, Q_FAR, 20), 0.1)
     far = np.full((200, 11, 3), 100.0)
     trajectory, reached = baselines.speed_adjusted(robot, points, nominal, far)
-    assert reached
-    np.testing.assert_allclose(trajectory, nominal, atol=1e-9)
+    assert reached and trajectory.duration == pytest.approx(nominal.duration)
+    t = np.linspace(0, 1.9, 77)
+    np.testing.assert_allclose(trajectory(t), nominal(t), atol=1e-9)
     # A person standing on the robot's body at the start: it never moves.
     frames = robot.fk(Q_START)
     in_the_way = np.repeat(frames["link_4"][:3, 3][None, None], 11, axis=1).repeat(200, axis=0)
-    trajectory, reached = baselines.speed_adjusted(robot, points, nominal, in_the_way)
-    assert not reached
-    np.testing.assert_allclose(trajectory, np.repeat(Q_START[None], 20, axis=0), atol=1e-9)
+    trajectory, reached = baselines.speed_adjusted(robot, points, nominal, in_the_way, cap_s=3.0)
+    assert not reached and trajectory.duration == pytest.approx(3.0)
+    np.testing.assert_allclose(trajectory(t), np.repeat(Q_START[None], len(t), axis=0), atol=1e-9)
     assert baselines.speed_fraction(0.05) == 0.0 and baselines.speed_fraction(0.2) == 1.0
     assert 0 < baselines.speed_fraction(0.1) < 1
 
@@ -101,14 +102,14 @@ def test_legible_ignores_the_person_and_dist_vis_ignores_motion_after_the_observ
     target, goals = [0.5, 0.2, 0.08], [[0.478, 0.0, 0.07]]
     a, b = reaching_person(), reaching_person()
     b = comoto.HumanPrediction(b.times, b.means + 0.3, b.covariances * 2)
-    legible = [planner.plan(Q_START, Q_FAR, h, target_object=target, candidate_goals=goals, weights=baselines.LEGIBLE_WEIGHTS).trajectory for h in (a, b)]
+    legible = [planner.plan(Q_START, Q_FAR, h, target_object=target, candidate_goals=goals, weights=baselines.LEGIBLE_WEIGHTS).trajectory.positions for h in (a, b)]
     np.testing.assert_array_equal(*legible)
     # Same first sample, different future: the frozen person is the same.
     later = a.means.copy()
     later[1:] += 0.4
     c = comoto.HumanPrediction(a.times, later, a.covariances)
     weights = baselines.DIST_VIS_WEIGHTS
-    dist_vis = [planner.plan(Q_START, Q_FAR, baselines.frozen(h), target_object=target, candidate_goals=goals, weights=weights).trajectory for h in (a, c)]
+    dist_vis = [planner.plan(Q_START, Q_FAR, baselines.frozen(h), target_object=target, candidate_goals=goals, weights=weights).trajectory.positions for h in (a, c)]
     np.testing.assert_array_equal(*dist_vis)
 
 

@@ -77,14 +77,16 @@ def clearance(robot, trajectory, obstacle, between=10):
 def test_paper_setup(paper_planner, person):
     nominal = paper_planner.nominal(Q_START, Q_FAR)
     assert nominal.success
-    np.testing.assert_allclose(nominal.trajectory, np.linspace(Q_START, Q_FAR, 20), atol=1e-6)  # unconstrained: the line
+    np.testing.assert_allclose(nominal.trajectory.positions, np.linspace(Q_START, Q_FAR, 20), atol=1e-6)  # unconstrained: the line
     result = paper_planner.plan(Q_START, Q_FAR, person, nominal=nominal, target_object=TARGET, candidate_goals=GOALS)
     assert result.success, result.status
-    assert result.trajectory.shape == (20, 7)
-    np.testing.assert_allclose(result.trajectory[-1], Q_FAR, atol=1e-6)
-    np.testing.assert_array_equal(result.trajectory[0], Q_START)
+    q = result.trajectory.positions
+    assert q.shape == (20, 7) and result.trajectory.joint_names == tuple(paper_planner.robot.joint_names)
+    np.testing.assert_allclose(q[-1], Q_FAR, atol=1e-6)
+    np.testing.assert_array_equal(q[0], Q_START)
+    np.testing.assert_allclose(result.trajectory.times, np.arange(20) * 0.1)
     lower, upper = PAPER_LIMITS
-    assert np.all(result.trajectory >= lower) and np.all(result.trajectory <= upper)
+    result.trajectory.check_limits(lower, upper)
     before = paper_planner.evaluate(nominal.trajectory, person, nominal=nominal, target_object=TARGET, candidate_goals=GOALS)
     assert result.costs["distance"] < 0.9 * before["distance"]
     assert result.solve_time > 0 and result.iterations > 1
@@ -92,34 +94,37 @@ def test_paper_setup(paper_planner, person):
 
 def test_nominal_around_a_box(paper_planner):
     robot = paper_planner.robot
-    straight = paper_planner.nominal(Q_START, Q_FAR).trajectory
+    straight = paper_planner.nominal(Q_START, Q_FAR).trajectory.positions
     box = comoto.Box([0.1, 0.1, 0.1], robot.fk(straight[10], "tool0")[:3, 3])
     assert clearance(robot, straight, box) < 0
     result = paper_planner.nominal(Q_START, Q_FAR, obstacles=[box])
     assert result.success, result.status
-    np.testing.assert_allclose(result.trajectory[-1], Q_FAR, atol=1e-9)
-    assert clearance(robot, result.trajectory, box) >= 0.025 - 2e-3
+    np.testing.assert_allclose(result.trajectory.positions[-1], Q_FAR, atol=1e-9)
+    assert clearance(robot, result.trajectory.positions, box) >= 0.025 - 2e-3
     assert result.costs["collision"] < 1e-4
 
 
-def test_velocity_limits_are_respected(person):
+def test_velocity_limits_hold_along_the_motion(person):
     robot = comoto.Robot.iiwa14()
     planner = comoto.Planner(robot, joint_limits=PAPER_LIMITS, velocity_limits=np.full(7, 2.5), timesteps=20)
     result = planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS)
-    assert result.success
-    assert np.all(np.abs(np.diff(result.trajectory, axis=0)) <= 2.5 * 0.1 + 1e-7)
+    assert result.success, result.status
+    # Sampled at 1 kHz, independently of the exact extremes the planner and Trajectory use.
+    t, _, qd, _ = result.trajectory.sample(1000)
+    assert np.abs(qd).max() <= 2.5 * (1 + 1e-6)
+    assert np.abs(qd).max() > 2.0  # the limit matters here
     # Joint a3 must travel 1.99 rad in 1.9 s: at 1 rad/s the goal cannot be reached, and that is a status.
     slow = comoto.Planner(robot, joint_limits=PAPER_LIMITS, velocity_limits=np.full(7, 1.0))
     result = slow.nominal(Q_START, Q_FAR)
-    assert not result.success and result.status.startswith("QpFailed")
+    assert not result.success and result.status == "LimitsInfeasible"
 
 
 def test_two_threads_plan_at_once(paper_planner, person):
-    expected = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory
+    expected = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory.positions
     results = [None, None]
 
     def run(i):
-        results[i] = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory
+        results[i] = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory.positions
 
     threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
     for t in threads:
@@ -186,6 +191,6 @@ def test_planning_works_for_another_arm(reference_dir, person):
     planner = comoto.Planner(robot)
     start, goal = np.zeros(6), np.array([0.5, 0.3, -0.2, 0.1, 0.4, 0.2])
     result = planner.plan(start, goal, person, target_object=TARGET)
-    assert result.success and result.trajectory.shape == (20, 6)
-    np.testing.assert_allclose(result.trajectory[-1], goal, atol=1e-9)
+    assert result.success and result.trajectory.positions.shape == (20, 6)
+    np.testing.assert_allclose(result.trajectory.positions[-1], goal, atol=1e-9)
     assert all(np.isfinite(v) for v in result.costs.values())

@@ -10,6 +10,7 @@ from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
 from .planner import PlanResult, Planner, Weights
 from .prediction import SKELETON_JOINTS, HumanPrediction
 from .robot import Robot, SignedDistance
+from .trajectory import Trajectory
 
 __all__ = [
     "__version__",
@@ -17,6 +18,7 @@ __all__ = [
     "SignedDistance",
     "Planner",
     "PlanResult",
+    "Trajectory",
     "Weights",
     "HumanPrediction",
     "SKELETON_JOINTS",

@@ -73,6 +73,7 @@ class Planner:
         lower: list[float],
         upper: list[float],
         velocity: list[float] | None,
+        acceleration: list[float] | None,
         d_safe: float,
         collision_substeps: int,
         legibility: str,

@@ -1,11 +1,11 @@
 """The four baselines of the paper on the CoMOTO problem (ALGORITHMS.md section 6)."""
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
-from .metrics import HUMAN_HZ, WAYPOINT_S, body_points, separation
+from .metrics import HUMAN_HZ, body_points, separation
 from .planner import Weights
 from .prediction import HumanPrediction
+from .trajectory import Trajectory
 
 #: Speed-Adjusted (Lasota et al.): stop below d_stop, full speed above d_slow (m).
 D_STOP, D_SLOW, GAMMA = 0.06, 0.15, 0.5
@@ -19,30 +19,25 @@ def speed_fraction(d):
     return float(np.clip(BETA * max(d - D_STOP, 0.0) ** GAMMA, 0.0, 1.0)) if d < D_SLOW else 1.0
 
 
-def speed_adjusted(robot, points, nominal, human, min_frames=200):
-    """Follow the nominal path, slowing with the measured separation from the ground-truth person
-    ``human`` (K, 11, 3) at 100 Hz; the robot may never finish. Returns the waypoints the metrics
-    see (one per 0.1 s) and whether the goal was reached."""
-    nominal = np.asarray(nominal, dtype=float)
-    last = len(nominal) - 1
-    path = CubicSpline(np.arange(len(nominal)), nominal, axis=0)
-    per_frame = 1.0 / (HUMAN_HZ * WAYPOINT_S)
-    s, record = 0.0, []
-    for k in range(100 * len(human)):
-        q = path(min(s, last))
-        record.append(q)
-        if s >= last:
-            break
+def speed_adjusted(robot, points, nominal, human, cap_s=10.0):
+    """Follow the nominal :class:`~comoto.Trajectory`, slowing with the measured separation from
+    the ground-truth person ``human`` (K, 11, 3) at 100 Hz (held at its last frame), for at most
+    ``cap_s`` seconds; the robot may never finish. Returns the motion, sampled at 100 Hz, and
+    whether it reached the goal."""
+    end = nominal.times[-1]
+    progress, times, positions, velocities = nominal.times[0], [], [], []
+    for k in range(int(round(cap_s * HUMAN_HZ)) + 1):
+        q = nominal(progress)
         frame = human[min(k, len(human) - 1)][None]
-        v = speed_fraction(float(separation(frame, body_points(robot, points, q[None])[0])[0]))
-        if k >= len(human) - 1 and v == 0.0:
-            break  # the person has stopped in the way for good
-        s += per_frame * v
-    record = np.array(record)
-    if len(record) < min_frames:
-        record = np.concatenate([record, np.repeat(record[-1:], min_frames - len(record), axis=0)])
-    step = int(round(HUMAN_HZ * WAYPOINT_S))
-    return record[: len(nominal) * step : step], bool(s >= last)
+        v = speed_fraction(float(separation(frame, body_points(robot, points, q[None])[0])[0])) if progress < end else 0.0
+        times.append(k / HUMAN_HZ)
+        positions.append(q)
+        velocities.append(nominal(progress, 1) * v)
+        if progress >= end:
+            break
+        progress = min(progress + v / HUMAN_HZ, end)
+    motion = Trajectory(np.array(times), np.array(positions), nominal.joint_names, velocities=np.array(velocities))
+    return motion, bool(progress >= end)
 
 
 def frozen(prediction):

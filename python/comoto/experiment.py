@@ -69,10 +69,11 @@ class Experiment:
         self.weights, legibility = PROFILES[profile]
         self.robot = Robot.iiwa14()
         self.points = self.robot.cost_points()
-        self.planner = Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=legibility, weights=self.weights)
-        self.legibility = {mode: Planner(self.robot, joint_limits=PAPER_LIMITS, legibility=mode) for mode in ("dragan", "comoto_code")}
+        limits = {"joint_limits": PAPER_LIMITS, "velocity_limits": None}
+        self.planner = Planner(self.robot, legibility=legibility, weights=self.weights, **limits)
+        self.legibility = {mode: Planner(self.robot, legibility=mode, **limits) for mode in ("dragan", "comoto_code")}
         # Mainprice's visibility cost is the plain gaze angle.
-        self.dist_vis = Planner(self.robot, joint_limits=PAPER_LIMITS, visibility_scale="none", weights=baselines.DIST_VIS_WEIGHTS)
+        self.dist_vis = Planner(self.robot, visibility_scale="none", weights=baselines.DIST_VIS_WEIGHTS, **limits)
         training = source.training + [m.still() for m in source.training]
         self.predictor = ReachPredictor(random_state=seed).fit(training)
 
@@ -109,16 +110,17 @@ class Experiment:
                 results[name] = (r.trajectory, r.solve_time, r.status)
         if "speed-adjusted" in scenario.approaches:
             started = time.perf_counter()
-            trajectory, _ = baselines.speed_adjusted(self.robot, self.points, nominal.trajectory, ground_truth)
+            trajectory, _ = baselines.speed_adjusted(self.robot, self.points, nominal.trajectory, ground_truth, cap_s=len(ground_truth) / metrics.HUMAN_HZ)
             results["speed-adjusted"] = (trajectory, time.perf_counter() - started + nominal.solve_time, "Simulated")
 
-        _, ee_nominal = metrics.body_points(self.robot, self.points, nominal.trajectory)
+        _, ee_nominal = metrics.body_points(self.robot, self.points, nominal.trajectory.positions)
         out, separations = {}, {}
         for name in scenario.approaches:
             trajectory, plan_time, status = results[name]
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, trajectory, ground_truth, target)
-            _, ee = metrics.body_points(self.robot, self.points, trajectory)
-            terms = {mode: self.legibility[mode].evaluate(trajectory, human, nominal=nominal, target_object=target, candidate_goals=ee_goals,
+            waypoints = trajectory(self.planner.times)
+            _, ee = metrics.body_points(self.robot, self.points, waypoints)
+            terms = {mode: self.legibility[mode].evaluate(waypoints, human, nominal=nominal, target_object=target, candidate_goals=ee_goals,
                                                           weights=Weights(distance=None, visibility=None, smoothness=None))
                      for mode in ("dragan", "comoto_code")}
             m["leg"] = 100.0 * (1.0 - terms["dragan"]["legibility"])
@@ -128,7 +130,7 @@ class Experiment:
             else:
                 m["nom"] = metrics.nominal_deviation(ee, ee_nominal)
                 m["nom_sq"] = terms["dragan"]["nominal"]
-            m["goal_reached"] = float(np.abs(trajectory[-1] - goal).max() < GOAL_TOLERANCE)
+            m["goal_reached"] = float(np.abs(waypoints[-1] - goal).max() < GOAL_TOLERANCE)
             m["plan_time"] = plan_time
             m["status"] = status
             out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k == "status"}

@@ -1,9 +1,8 @@
 """The paper's metrics on ground-truth human motion (ALGORITHMS.md section 7), in the robot's base
-frame. The human moves at 100 Hz; the robot follows a cubic spline through its waypoints, one
-waypoint per 0.1 s, held at the last one."""
+frame. The human moves at 100 Hz; the robot follows its :class:`~comoto.Trajectory`, held at the
+end."""
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 #: Human segments (skeleton joint pairs), spheres per segment, and radius (m) of the sphere model.
 HUMAN_SEGMENTS = ((0, 1), (1, 2), (2, 3), (0, 4), (4, 5), (4, 6), (4, 7), (7, 8), (8, 9), (9, 10))
@@ -13,7 +12,7 @@ ROBOT_SPHERES, ROBOT_RADIUS = 20, 0.15
 DST_THRESHOLD_M = 0.20
 VIS_THRESHOLD_RAD = np.deg2rad(80.0)
 MIN_SAMPLES = 200
-HUMAN_HZ, WAYPOINT_S = 100.0, 0.1
+HUMAN_HZ = 100.0
 
 
 def _spheres(points, pairs, counts):
@@ -43,12 +42,8 @@ def pad_human(frames, n=MIN_SAMPLES):
 
 
 def robot_timeline(trajectory, n_samples):
-    """Joint values at every human sample: the cubic spline of the waypoints in waypoint index,
-    at sample k / 10, held at the last waypoint."""
-    trajectory = np.asarray(trajectory, dtype=float)
-    spline = CubicSpline(np.arange(len(trajectory)), trajectory, axis=0)
-    s = np.minimum(np.arange(n_samples) * (HUMAN_HZ ** -1) / WAYPOINT_S, len(trajectory) - 1)
-    return spline(s)
+    """Joint values of a :class:`~comoto.Trajectory` at every human sample from its start."""
+    return trajectory(trajectory.times[0] + np.arange(n_samples) / HUMAN_HZ)
 
 
 def body_points(robot, points, q):

@@ -11,6 +11,7 @@ from ._validation import as_float_array
 from .errors import InputError
 from .prediction import HumanPrediction
 from .geometry import Obstacle
+from .trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -44,12 +45,12 @@ class Weights:
 class PlanResult:
     """The outcome of a plan."""
 
-    trajectory: np.ndarray
-    """Joint trajectory, ``(timesteps, dof)``; row 0 is the start, the last row the goal."""
-    times: np.ndarray
-    """Time of each waypoint from the start (s)."""
+    trajectory: Trajectory
+    """The motion: its first waypoint is the start, its last the goal."""
     status: str
-    """``"Converged"``, ``"IterationLimit"``, ``"ConstraintsViolated"`` or ``"QpFailed(...)"``."""
+    """``"Converged"``, ``"IterationLimit"``, ``"ConstraintsViolated"``, ``"QpFailed(...)"``,
+    ``"LimitsInfeasible"`` (no motion in the time given keeps the limits) or
+    ``"LimitsViolated(...)"`` (the result breaks a limit in force: where and by how much)."""
     success: bool
     iterations: int
     qp_solves: int
@@ -77,8 +78,14 @@ class Planner:
         Default weights of :meth:`plan`.
     joint_limits : (lower, upper), optional
         Position limits in force; the robot description's by default.
-    velocity_limits : None, "urdf" or array
-        Joint velocity limits in force: none (default), the description's, or these.
+    velocity_limits : "urdf", array or None
+        Joint velocity limits in force: the description's (default), these, or none at all (an
+        arm cannot follow such a plan; for comparison with planners that ignore them).
+    acceleration_limits : array, optional
+        Joint acceleration limits in force (rad/s^2); none by default.
+
+    Every limit in force holds for the whole motion between waypoints (the clamped cubic spline
+    of :class:`Trajectory`), not only at the waypoints; a plan that breaks one is not a success.
     d_safe : float
         Clearance kept from obstacles (m).
     collision_substeps : int
@@ -94,8 +101,8 @@ class Planner:
         (TrajOpt's 0.1 by default).
     """
 
-    def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits=None, d_safe=0.025,
-                 collision_substeps=5, legibility="dragan", visibility_scale="diag_norm", max_iter=None, trust_box_size=None):
+    def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
+                 acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm", max_iter=None, trust_box_size=None):
         if not isinstance(timesteps, (int, np.integer)) or isinstance(timesteps, bool):
             raise InputError(f"timesteps: expected an integer, got {timesteps!r}")
         if joint_limits is None:
@@ -110,6 +117,9 @@ class Planner:
             velocity = robot.velocity_limits.tolist()
         else:
             velocity = as_float_array(velocity_limits, "velocity_limits", shape=(robot.dof,)).tolist()
+        acceleration = None
+        if acceleration_limits is not None:
+            acceleration = as_float_array(acceleration_limits, "acceleration_limits", shape=(robot.dof,)).tolist()
         if weights is not None and not isinstance(weights, Weights):
             raise InputError(f"weights: expected comoto.Weights, got {type(weights).__name__}")
         sco = {k: float(v) for k, v in (("max_iter", max_iter), ("trust_box_size", trust_box_size)) if v is not None}
@@ -117,8 +127,11 @@ class Planner:
         self.timesteps = int(timesteps)
         self.dt = float(dt)
         self.weights = weights or Weights()
+        self.limits = {"lower": np.array(lower, dtype=float), "upper": np.array(upper, dtype=float),
+                       "velocity": None if velocity is None else np.array(velocity), "acceleration": None if acceleration is None else np.array(acceleration)}
+        """The limits in force, as keyword arguments of :meth:`Trajectory.check_limits`."""
         self._core = _core.Planner(robot._core, self.timesteps, self.dt, list(map(float, lower)), list(map(float, upper)), velocity,
-                                   float(d_safe), int(collision_substeps), legibility, visibility_scale, sco)
+                                   acceleration, float(d_safe), int(collision_substeps), legibility, visibility_scale, sco)
 
     @property
     def times(self):
@@ -137,7 +150,8 @@ class Planner:
         return [o._core for o in obstacles]
 
     def _result(self, raw):
-        return PlanResult(times=self.times, solve_time=raw["timings"]["total"], **raw)
+        trajectory = Trajectory(self.times, raw.pop("trajectory"), self.robot.joint_names)
+        return PlanResult(trajectory=trajectory, solve_time=raw["timings"]["total"], **raw)
 
     def nominal(self, start, goal, obstacles=()):
         """The nominal trajectory: least joint motion (squared joint velocities) from ``start`` to
@@ -162,7 +176,8 @@ class Planner:
         candidate_goals = as_float_array(np.reshape(candidate_goals, (-1, 3)) if np.size(candidate_goals) else np.zeros((0, 3)), "candidate_goals", shape=(None, 3))
         if nominal is None:
             nominal = self.nominal(start, goal, obstacles).trajectory
-        nominal = as_float_array(getattr(nominal, "trajectory", nominal), "nominal", shape=(self.timesteps, self.robot.dof))
+        nominal = getattr(nominal, "trajectory", nominal)
+        nominal = as_float_array(getattr(nominal, "positions", nominal), "nominal", shape=(self.timesteps, self.robot.dof))
         return human._core, nominal, tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
 
     def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None):
@@ -174,7 +189,7 @@ class Planner:
             The goal is reached exactly at the last waypoint.
         human : HumanPrediction
             One timestep per waypoint, synchronized with them.
-        nominal : (timesteps, dof) array or PlanResult, optional
+        nominal : (timesteps, dof) array, Trajectory or PlanResult, optional
             The nominal trajectory; :meth:`nominal` by default. The optimization starts from it.
         target_object : (3,) array
             What the person looks at (base frame); needed by the visibility term.
@@ -189,7 +204,7 @@ class Planner:
 
     def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None):
         """The unweighted value of every term of ``weights`` on ``trajectory`` (its first and last
-        rows are taken as start and goal): the same implementation the optimizer minimizes."""
-        trajectory = as_float_array(trajectory, "trajectory", shape=(self.timesteps, self.robot.dof))
+        waypoints are taken as start and goal): the same implementation the optimizer minimizes."""
+        trajectory = as_float_array(getattr(trajectory, "positions", trajectory), "trajectory", shape=(self.timesteps, self.robot.dof))
         args = self._scene(human, nominal, target_object, candidate_goals, weights, trajectory[0], trajectory[-1], obstacles)
         return dict(self._core.evaluate(trajectory, *args))

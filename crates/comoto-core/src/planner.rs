@@ -57,7 +57,7 @@ pub struct PlannerSettings {
     pub n_timesteps: usize,
     /// Time between waypoints (s).
     pub dt_s: f64,
-    /// Limits in force; the robot description's position limits by default.
+    /// Limits in force; the robot description's position and velocity limits by default.
     pub limits: Option<Limits>,
     /// Robot points for the costs; [`RobotPoints::default_for`] by default.
     pub points: Option<RobotPoints>,

@@ -135,7 +135,7 @@ fn sampled_peak_ratio(x: &[f64], dof: usize, dt: f64, limits: &[f64]) -> f64 {
     let samples = (dt / 1e-3).round() as usize;
     let mut peak: f64 = 0.0;
     for k in 0..x.len() / dof - 1 {
-        for j in 0..dof {
+        for (j, limit) in limits.iter().enumerate() {
             let (a, b) = (k * dof + j, (k + 1) * dof + j);
             for s in 0..=samples {
                 let tau = s as f64 / samples as f64;
@@ -144,7 +144,7 @@ fn sampled_peak_ratio(x: &[f64], dof: usize, dt: f64, limits: &[f64]) -> f64 {
                 let h10 = 3.0 * tau * tau - 4.0 * tau + 1.0;
                 let h11 = 3.0 * tau * tau - 2.0 * tau;
                 let speed = (h00 * x[a] - h00 * x[b]) / dt + h10 * v[a] + h11 * v[b];
-                peak = peak.max(speed.abs() / limits[j]);
+                peak = peak.max(speed.abs() / limit);
             }
         }
     }

@@ -120,7 +120,7 @@ impl SceneArgs {
 impl PyPlanner {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (robot, timesteps, dt, lower, upper, velocity, d_safe, collision_substeps, legibility, visibility_scale, sco))]
+    #[pyo3(signature = (robot, timesteps, dt, lower, upper, velocity, acceleration, d_safe, collision_substeps, legibility, visibility_scale, sco))]
     fn new(
         robot: &PyRobot,
         timesteps: usize,
@@ -128,6 +128,7 @@ impl PyPlanner {
         lower: Vec<f64>,
         upper: Vec<f64>,
         velocity: Option<Vec<f64>>,
+        acceleration: Option<Vec<f64>>,
         d_safe: f64,
         collision_substeps: usize,
         legibility: &str,
@@ -159,7 +160,7 @@ impl PyPlanner {
         let settings = PlannerSettings {
             n_timesteps: timesteps,
             dt_s: dt,
-            limits: Some(Limits { lower, upper, velocity }),
+            limits: Some(Limits { lower, upper, velocity, acceleration }),
             d_safe_m: d_safe,
             collision_substeps,
             legibility,

@@ -1,0 +1,140 @@
+"""The one representation of a joint motion: positions, velocities and accelerations over time from
+one time parameterization, the cubic spline through the waypoints."""
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+from ._validation import as_float_array
+from .errors import InputError
+
+
+class Trajectory:
+    """A joint motion through waypoints.
+
+    By default the motion is the C2 cubic spline through the waypoints, at rest at the first and
+    the last (a clamped spline): the motion whose position, velocity and acceleration limits the
+    planner keeps between waypoints too. Given ``velocities``, it is the C1 cubic Hermite spline
+    through positions and velocities instead. Before the first time the motion holds the first
+    waypoint, after the last it holds the last, at rest.
+
+    Parameters
+    ----------
+    times : (n,) array
+        Strictly increasing times of the waypoints (s).
+    positions : (n, dof) array
+        Joint values at those times.
+    joint_names : sequence of str, optional
+    velocities : (n, dof) array, optional
+        Joint velocities at the waypoints.
+    """
+
+    def __init__(self, times, positions, joint_names=None, velocities=None):
+        self.times = as_float_array(times, "times", shape=(None,))
+        if len(self.times) < 2 or np.any(np.diff(self.times) <= 0):
+            raise InputError("times: expected at least two strictly increasing values")
+        self.positions = as_float_array(positions, "positions", shape=(len(self.times), None))
+        dof = self.positions.shape[1]
+        if joint_names is None:
+            joint_names = [f"joint_{j}" for j in range(dof)]
+        if isinstance(joint_names, str) or len(joint_names) != dof or not all(isinstance(n, str) for n in joint_names):
+            raise InputError(f"joint_names: expected {dof} strings, got {joint_names!r}")
+        self.joint_names = tuple(joint_names)
+        if velocities is None:
+            self._spline = CubicSpline(self.times, self.positions, bc_type="clamped", axis=0)
+        else:
+            velocities = as_float_array(velocities, "velocities", shape=self.positions.shape)
+            self._spline = CubicHermiteSpline(self.times, self.positions, velocities, axis=0)
+        self.velocities = self._spline(self.times, 1)
+        self.accelerations = self._spline(self.times, 2)
+
+    @classmethod
+    def from_array(cls, positions, dt, joint_names=None, start_time=0.0):
+        """The spline through waypoints ``dt`` seconds apart from ``start_time``."""
+        positions = as_float_array(positions, "positions", shape=(None, None))
+        return cls(start_time + dt * np.arange(len(positions)), positions, joint_names)
+
+    def to_array(self):
+        """The waypoints, ``(n, dof)``."""
+        return self.positions.copy()
+
+    @property
+    def dof(self):
+        return self.positions.shape[1]
+
+    @property
+    def duration(self):
+        return float(self.times[-1] - self.times[0])
+
+    def __len__(self):
+        return len(self.times)
+
+    def __repr__(self):
+        return f"Trajectory({len(self)} waypoints, {self.dof} joints, {self.times[0]:g} to {self.times[-1]:g} s)"
+
+    def __call__(self, t, derivative=0):
+        """Positions (``derivative=0``), velocities (1) or accelerations (2) at times ``t``,
+        ``(len(t), dof)`` (or ``(dof,)`` for a scalar ``t``)."""
+        t = np.asarray(t, dtype=float)
+        inside = (t >= self.times[0]) & (t <= self.times[-1])
+        values = self._spline(np.clip(t, self.times[0], self.times[-1]), derivative)
+        return values if derivative == 0 else np.where(inside[..., None], values, 0.0)
+
+    def sample(self, rate):
+        """Times, positions, velocities and accelerations at ``rate`` Hz over the motion."""
+        if not (np.isfinite(rate) and rate > 0):
+            raise InputError(f"rate: expected a positive number of Hz, got {rate!r}")
+        t = self.times[0] + np.arange(int(np.floor(self.duration * rate + 1e-9)) + 1) / rate
+        return t, self(t), self(t, 1), self(t, 2)
+
+    def extremes(self, derivative=0):
+        """The exact minimum and maximum of each joint's position, velocity or acceleration over
+        the motion, with the times they occur: ``(min, t_min, max, t_max)``, each ``(dof,)``."""
+        poly = self._spline.derivative(derivative) if derivative else self._spline
+        c = poly.c  # (order, segments, dof), polynomial in the time since each segment's start
+        h = np.diff(self.times)[:, None]
+        candidates = [np.zeros_like(c[0]), np.broadcast_to(h, c[0].shape)]
+        if c.shape[0] >= 3:
+            # Stationary points: roots of the derivative, a quadratic or a line.
+            dc = c[:-1] * np.arange(c.shape[0] - 1, 0, -1)[:, None, None]
+            a, b, k = (dc[-3] if len(dc) >= 3 else np.zeros_like(dc[-1])), dc[-2], dc[-1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                disc = np.sqrt(np.maximum(b * b - 4 * a * k, 0.0))
+                roots = [(-b + disc) / (2 * a), (-b - disc) / (2 * a), -k / b]
+            for r, ok in zip(roots, (a != 0, a != 0, (a == 0) & (b != 0))):
+                candidates.append(np.where(ok & np.isfinite(r), np.clip(r, 0.0, h), 0.0))
+        s = np.stack(candidates)  # (candidates, segments, dof)
+        values = sum(c[i] * s ** (c.shape[0] - 1 - i) for i in range(c.shape[0]))
+        times = self.times[:-1][None, :, None] + s
+        flat_values, flat_times = values.reshape(-1, self.dof), times.reshape(-1, self.dof)
+        lo, hi = flat_values.argmin(axis=0), flat_values.argmax(axis=0)
+        joints = np.arange(self.dof)
+        return flat_values[lo, joints], flat_times[lo, joints], flat_values[hi, joints], flat_times[hi, joints]
+
+    def peak_ratio(self, limits, derivative=1):
+        """Per joint, the peak of ``|velocity|`` (or ``|acceleration|`` with ``derivative=2``)
+        over the motion divided by ``limits`` (dof,)."""
+        limits = as_float_array(limits, "limits", shape=(self.dof,))
+        lo, _, hi, _ = self.extremes(derivative)
+        return np.maximum(np.abs(lo), np.abs(hi)) / limits
+
+    def check_limits(self, lower=None, upper=None, velocity=None, acceleration=None, rtol=1e-6, atol=1e-9):
+        """Raise :class:`InputError` naming the joint and the time where the motion leaves the
+        position limits (by more than ``atol``) or exceeds a rate limit (by more than ``rtol``)."""
+        lo, t_lo, hi, t_hi = self.extremes(0)
+        checks = []
+        if lower is not None:
+            checks.append(("position", lo < as_float_array(lower, "lower", shape=(self.dof,)) - atol, lo, t_lo, lower))
+        if upper is not None:
+            checks.append(("position", hi > as_float_array(upper, "upper", shape=(self.dof,)) + atol, hi, t_hi, upper))
+        for name, limit, derivative in (("velocity", velocity, 1), ("acceleration", acceleration, 2)):
+            if limit is not None:
+                limit = as_float_array(limit, f"{name}_limits", shape=(self.dof,))
+                vlo, tvlo, vhi, tvhi = self.extremes(derivative)
+                peak_at_max = np.abs(vhi) >= np.abs(vlo)
+                peak, when = np.where(peak_at_max, vhi, vlo), np.where(peak_at_max, tvhi, tvlo)
+                checks.append((name, np.abs(peak) > limit * (1 + rtol), peak, when, limit))
+        for quantity, broken, value, when, limit in checks:
+            if np.any(broken):
+                j = int(np.argmax(broken))
+                raise InputError(f"trajectory: joint '{self.joint_names[j]}' {quantity} {value[j]:.6g} breaks its limit "
+                                 f"{np.asarray(limit)[j]:.6g} at t = {when[j]:.3f} s")
