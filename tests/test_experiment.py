@@ -9,7 +9,7 @@ import pytest
 import comoto
 from comoto import baselines, metrics
 from comoto.cli import main
-from comoto.scenarios import SCENARIO_DIR, Scenario, ScenarioError, paper_scenarios
+from comoto.scenarios import SCENARIO_DIR, Scenario, ScenarioError, in_limit_start, paper_scenarios
 from conftest import PAPER_LIMITS, Q_FAR, Q_START, reaching_person
 
 SCENARIO = (SCENARIO_DIR / "reaching-far.toml").read_text()
@@ -166,3 +166,22 @@ def test_evaluate_refuses_bad_arguments_before_writing(tmp_path, capsys):
     assert main(["evaluate", "--data", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_real_arm_starts_within_its_limits_near_the_paper_start_tool_pose():
+    robot = comoto.Robot.iiwa14()
+    scenario = paper_scenarios()[1]
+    assert scenario.limits == "urdf"
+    start = scenario.start
+    assert np.all(start >= robot.lower_limits) and np.all(start <= robot.upper_limits)
+    fit = in_limit_start(tuple(scenario.paper_start))
+    # The paper's tool pose is out of the real arm's reach: the elbow cannot fold far enough.
+    assert not fit.success
+    reached, wanted = robot.fk(start, "tool0"), robot.fk(scenario.paper_start, "tool0")
+    assert np.linalg.norm(reached[:3, 3] - wanted[:3, 3]) == pytest.approx(fit.position_error, abs=1e-9)
+    assert fit.position_error < 0.1
+    assert np.linalg.norm(start - scenario.paper_start) < 1.5
+    paper = scenario.with_limits("paper")
+    np.testing.assert_array_equal(paper.start, scenario.paper_start)
+    with pytest.raises(comoto.InputError, match="limits"):
+        scenario.with_limits("loose")

@@ -175,3 +175,45 @@ def test_fk_of_one_link_and_repr():
     assert pose.shape == (4, 4)
     assert pose[2, 3] == pytest.approx(1.306)
     assert "dof=7" in repr(robot)
+
+
+def _random_in_limits(robot, rng):
+    return rng.uniform(np.maximum(robot.lower_limits, -3.0), np.minimum(robot.upper_limits, 3.0))
+
+
+def _check_ik_recovers_reachable_poses(robot, seed, n=20):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        pose = robot.fk(_random_in_limits(robot, rng), robot.tip_link)
+        result = robot.ik(pose, _random_in_limits(robot, rng))
+        assert result.success and result.status == "Converged", result
+        reached = robot.fk(result.q, robot.tip_link)
+        assert np.linalg.norm(reached[:3, 3] - pose[:3, 3]) < 1e-9
+        angle = np.arccos(np.clip((np.trace(reached[:3, :3].T @ pose[:3, :3]) - 1) / 2, -1, 1))
+        assert angle < 1e-7  # arccos near 1 loses half the digits: 1e-7 here is 1e-14 in the trace
+        assert result.orientation_error < 1e-9
+        assert np.all(result.q >= robot.lower_limits) and np.all(result.q <= robot.upper_limits)
+
+
+def test_ik_recovers_random_reachable_poses_of_the_iiwa():
+    _check_ik_recovers_reachable_poses(comoto.Robot.iiwa14(), seed=3)
+
+
+def test_ik_recovers_random_reachable_poses_of_the_abb_arm(reference_dir):
+    robot = comoto.Robot.from_urdf(reference_dir / "tesseract/support/urdf/abb_irb2400.urdf",
+                                   package_paths={"tesseract": reference_dir / "tesseract"}, tip_link="tool0")
+    _check_ik_recovers_reachable_poses(robot, seed=4)
+
+
+def test_ik_reports_a_pose_out_of_reach_and_refuses_bad_poses():
+    robot = comoto.Robot.iiwa14()
+    pose = np.eye(4)
+    pose[:3, 3] = [2.0, 0.0, 0.5]
+    result = robot.ik(pose, np.zeros(7), restarts=2)
+    assert not result.success and result.status == "NotConverged" and result.position_error > 0.6
+    assert np.all(result.q >= robot.lower_limits) and np.all(result.q <= robot.upper_limits)
+    for bad in (np.full((4, 4), np.nan), np.eye(3), "pose"):
+        with pytest.raises(comoto.InputError, match="pose"):
+            robot.ik(bad, np.zeros(7))
+    with pytest.raises(comoto.InputError, match="restarts"):
+        robot.ik(np.eye(4), np.zeros(7), restarts=-1)

@@ -9,13 +9,14 @@ from .errors import ComotoError, GeometryError, InputError, MeshError, UnknownLi
 from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
 from .planner import PlanResult, Planner, Weights
 from .prediction import SKELETON_JOINTS, HumanPrediction
-from .robot import Robot, SignedDistance
+from .robot import IkResult, Robot, SignedDistance
 from .trajectory import Trajectory
 
 __all__ = [
     "__version__",
     "Robot",
     "SignedDistance",
+    "IkResult",
     "Planner",
     "PlanResult",
     "Trajectory",

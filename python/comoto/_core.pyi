@@ -55,6 +55,18 @@ class Robot:
     def link_index(self, name: str) -> int: ...
     def fk(self, q: NDArray[np.float64]) -> list[NDArray[np.float64]]: ...
     def jacobian(self, q: NDArray[np.float64], link: str, point: tuple[float, float, float]) -> NDArray[np.float64]: ...
+    def ik(
+        self,
+        pose: NDArray[np.float64],
+        q0: NDArray[np.float64],
+        link: str,
+        position_tolerance: float,
+        orientation_tolerance: float,
+        max_iter: int,
+        restarts: int,
+        seed: int,
+        orientation_weight: float,
+    ) -> tuple[list[float], bool, float, float, int]: ...
     def signed_distance(
         self, q: NDArray[np.float64], link: str, obstacle: Obstacle
     ) -> tuple[float, list[float], list[float], list[float], list[float]]: ...

@@ -84,6 +84,8 @@ def _evaluate(args):
         return Scenario.load(SCENARIO_DIR / f"{name}.toml")
 
     scenarios = [scenario(s) for s in args.scenario] if args.scenario else paper_scenarios()
+    if args.limits:
+        scenarios = [s.with_limits(args.limits) for s in scenarios]
     source = experiment.MotionSource.choose(args.data, seed=args.seed)
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
@@ -92,7 +94,8 @@ def _evaluate(args):
             return 2
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"people: {source.kind} ({source.location}); profile: {args.profile}; fitting the motion predictor...")
+    limits = ", ".join(sorted({s.limits for s in scenarios}))
+    print(f"people: {source.kind} ({source.location}); profile: {args.profile}; limits: {limits}; fitting the motion predictor...")
     run = experiment.Experiment(source, profile=args.profile, seed=args.seed)
     results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
     summary = stats.summarize(results["trials"])
@@ -125,6 +128,9 @@ def main(argv=None):
     run.add_argument("--data", help="folder of recorded motions (default: the local cache if present, else synthetic people)")
     run.add_argument("--scenario", action="append", help="a scenario name or TOML file (repeatable; default: the paper's three)")
     run.add_argument("--profile", choices=["default", "paper"], default="default", help="weight profile (default: default)")
+    run.add_argument("--limits", choices=["urdf", "paper"],
+                     help="the real arm's limits from an in-limit start, or the paper's +-2 pi without velocity limits from its start "
+                          "(default: each scenario's, the real arm's in the shipped ones)")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--jobs", type=int, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")

@@ -69,13 +69,27 @@ class Experiment:
         self.weights, legibility = PROFILES[profile]
         self.robot = Robot.iiwa14()
         self.points = self.robot.cost_points()
-        limits = {"joint_limits": PAPER_LIMITS, "velocity_limits": None}
-        self.planner = Planner(self.robot, legibility=legibility, weights=self.weights, **limits)
-        self.legibility = {mode: Planner(self.robot, legibility=mode, **limits) for mode in ("dragan", "comoto_code")}
-        # Mainprice's visibility cost is the plain gaze angle.
-        self.dist_vis = Planner(self.robot, visibility_scale="none", weights=baselines.DIST_VIS_WEIGHTS, **limits)
+        self._legibility_mode = legibility
+        self._planners = {}
         training = source.training + [m.still() for m in source.training]
         self.predictor = ReachPredictor(random_state=seed).fit(training)
+
+    def planners(self, limits):
+        """The planners of a scenario's limits (``"urdf"`` or ``"paper"``): CoMOTO's (which also
+        plans the nominal and Legible), Dist+Vis's, and one per legibility form for the metric."""
+        if limits not in self._planners:
+            kwargs = {"joint_limits": PAPER_LIMITS, "velocity_limits": None} if limits == "paper" else {}
+            self._planners[limits] = {
+                "comoto": Planner(self.robot, legibility=self._legibility_mode, weights=self.weights, **kwargs),
+                # Mainprice's visibility cost is the plain gaze angle.
+                "dist-vis": Planner(self.robot, visibility_scale="none", weights=baselines.DIST_VIS_WEIGHTS, **kwargs),
+                **{mode: Planner(self.robot, legibility=mode, **kwargs) for mode in ("dragan", "comoto_code")},
+            }
+        return self._planners[limits]
+
+    @property
+    def planner(self):
+        return self.planners("urdf")["comoto"]
 
     def config(self):
         return {"profile": self.profile, "seed": self.seed, "weights": self.weights.as_dict(), "data_source": self.source.location,
@@ -95,16 +109,17 @@ class Experiment:
         ee_goals = np.array([self.robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
         start, goal = scenario.start, scenario.goal
         ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:])
+        planners = self.planners(scenario.limits)
 
         results = {}
-        nominal = self.planner.nominal(start, goal)
+        nominal = planners["comoto"].nominal(start, goal)
         results["nominal"] = (nominal.trajectory, nominal.solve_time, nominal.status)
         def plan(planner, h, w):
             return planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
 
-        for name, run in (("comoto", lambda: plan(self.planner, human, self.weights)),
-                          ("legible", lambda: plan(self.planner, human, baselines.LEGIBLE_WEIGHTS)),
-                          ("dist-vis", lambda: plan(self.dist_vis, baselines.frozen(human), baselines.DIST_VIS_WEIGHTS))):
+        for name, run in (("comoto", lambda: plan(planners["comoto"], human, self.weights)),
+                          ("legible", lambda: plan(planners["comoto"], human, baselines.LEGIBLE_WEIGHTS)),
+                          ("dist-vis", lambda: plan(planners["dist-vis"], baselines.frozen(human), baselines.DIST_VIS_WEIGHTS))):
             if name in scenario.approaches:
                 r = run()
                 results[name] = (r.trajectory, r.solve_time, r.status)
@@ -120,7 +135,7 @@ class Experiment:
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, trajectory, ground_truth, target)
             waypoints = trajectory(self.planner.times)
             _, ee = metrics.body_points(self.robot, self.points, waypoints)
-            terms = {mode: self.legibility[mode].evaluate(waypoints, human, nominal=nominal, target_object=target, candidate_goals=ee_goals,
+            terms = {mode: planners[mode].evaluate(waypoints, human, nominal=nominal, target_object=target, candidate_goals=ee_goals,
                                                           weights=Weights(distance=None, visibility=None, smoothness=None))
                      for mode in ("dragan", "comoto_code")}
             m["leg"] = 100.0 * (1.0 - terms["dragan"]["legibility"])
@@ -132,6 +147,7 @@ class Experiment:
                 m["nom_sq"] = terms["dragan"]["nominal"]
             m["goal_reached"] = float(np.abs(waypoints[-1] - goal).max() < GOAL_TOLERANCE)
             m["plan_time"] = plan_time
+            m["peak_speed_ratio"] = float(trajectory.peak_ratio(self.robot.velocity_limits).max())
             m["status"] = status
             out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k == "status"}
         return out, separations
@@ -151,7 +167,8 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
     reason and the run goes on."""
     global _SHARED
     out_dir = Path(out_dir)
-    results = {"config": experiment.config(), "data": experiment.source.kind, "trials": [], "failures": []}
+    config = {**experiment.config(), "limits": {s.name: s.limits for s in scenarios}}
+    results = {"config": config, "data": experiment.source.kind, "trials": [], "failures": []}
     separations = {}
     tasks = [(scenario, spec) for scenario in scenarios for spec in scenario.humans]
     started = time.perf_counter()

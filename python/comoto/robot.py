@@ -29,6 +29,22 @@ class SignedDistance(NamedTuple):
     """d distance / d q, one entry per joint."""
 
 
+class IkResult(NamedTuple):
+    """The outcome of :meth:`Robot.ik`."""
+
+    q: np.ndarray
+    """The best configuration found, within the position limits."""
+    success: bool
+    """Both errors are within the tolerances."""
+    status: str
+    """``"Converged"``, or ``"NotConverged"`` (the pose may be out of reach)."""
+    position_error: float
+    """Distance from the link's origin to the pose's (m)."""
+    orientation_error: float
+    """Angle between the link's orientation and the pose's (rad)."""
+    iterations: int
+
+
 class Robot:
     """A serial robot arm. Build one with :meth:`from_urdf` or :meth:`iiwa14`.
 
@@ -141,6 +157,24 @@ class Robot:
         velocity rows first, then the link's angular velocity, both in the base frame."""
         point = as_float_array(point, "point", shape=(3,))
         return self._core.jacobian(self._q(q), self._link(link), tuple(point))
+
+    def ik(self, pose, q0, link=None, position_tolerance=1e-10, orientation_tolerance=1e-10, max_iter=200, restarts=20, seed=0,
+           orientation_weight=1.0):
+        """A configuration within the position limits that puts ``link``'s frame (the tip link by
+        default) at ``pose`` (4x4, base frame): Levenberg-Marquardt on the analytic Jacobians from
+        ``q0``, then from up to ``restarts`` random configurations (drawn with ``seed``) while
+        it has not converged. An unreachable pose is not an error: the result's ``status`` says
+        so, with the remaining errors, of the configuration that fits best in least squares with
+        the orientation error (rad) weighted by ``orientation_weight`` against the position's (m)."""
+        pose = as_float_array(pose, "pose", shape=(4, 4))
+        link = self.tip_link if link is None else self._link(link)
+        for name, value in (("max_iter", max_iter), ("restarts", restarts), ("seed", seed)):
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 0:
+                raise InputError(f"{name}: expected a non-negative integer, got {value!r}")
+        q, converged, position_error, orientation_error, iterations = self._core.ik(
+            pose, self._q(q0), link, float(position_tolerance), float(orientation_tolerance), int(max_iter), int(restarts), int(seed),
+            float(orientation_weight))
+        return IkResult(np.array(q), converged, "Converged" if converged else "NotConverged", position_error, orientation_error, iterations)
 
     def signed_distance(self, q, link, obstacle):
         """Signed distance between ``link``'s collision shapes and ``obstacle`` at ``q``, with

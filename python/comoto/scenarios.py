@@ -1,6 +1,8 @@
 """Scenarios of the experiment as data: one TOML file each (the three of the paper ship in
 ``comoto/data/scenarios``), so that users can write their own."""
 
+import dataclasses
+import functools
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -8,12 +10,20 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .robot import Robot
 
 SCENARIO_DIR = Path(__file__).parent / "data" / "scenarios"
 #: The scenarios of the paper, in its table's order.
 PAPER_SCENARIOS = ("stationary", "reaching-far", "reaching-near")
 APPROACHES = ("comoto", "nominal", "speed-adjusted", "legible", "dist-vis")
-METRICS = ("dst", "vis", "leg", "leg_cc", "nom", "nom_sq", "min_sep", "goal_reached", "plan_time")
+#: Limits a scenario plans with: the real arm's (the description's position and velocity limits,
+#: from an in-limit start), or the paper's (+-2 pi, no velocity limit, from the paper's start).
+LIMITS = ("urdf", "paper")
+#: Weight of the orientation error (rad) against the position error (m) when the in-limit start
+#: is fitted to the paper start's tool pose, which the real arm cannot reach: the tool's place
+#: matters more to the person than its roll.
+START_ORIENTATION_WEIGHT = 0.1
+METRICS = ("dst", "vis", "leg", "leg_cc", "nom", "nom_sq", "min_sep", "goal_reached", "peak_speed_ratio", "plan_time")
 
 
 class ScenarioError(InputError):
@@ -33,7 +43,7 @@ class Scenario:
     name: str
     description: str
     human_kind: str
-    start: np.ndarray
+    paper_start: np.ndarray
     goal_name: str
     goals: dict
     robot_base: np.ndarray
@@ -41,10 +51,23 @@ class Scenario:
     humans: tuple
     approaches: tuple = APPROACHES
     metrics: tuple = METRICS
+    limits: str = "urdf"
 
     @property
     def goal(self):
         return self.goals[self.goal_name]
+
+    @property
+    def start(self):
+        """Where the robot starts: the paper's start with the paper's limits, else the in-limit
+        configuration nearest to its tool pose (:func:`in_limit_start`)."""
+        return self.paper_start if self.limits == "paper" else in_limit_start(tuple(self.paper_start)).q
+
+    def with_limits(self, limits):
+        """The same scenario with other limits (``"urdf"`` or ``"paper"``)."""
+        if limits not in LIMITS:
+            raise InputError(f"limits: expected one of {', '.join(LIMITS)}, got {limits!r}")
+        return dataclasses.replace(self, limits=limits)
 
     def to_base(self, world_points):
         """World positions in the robot's base frame (the base is only translated)."""
@@ -87,6 +110,9 @@ class Scenario:
             raise ScenarioError(f"scenario '{path}': 'humans' is empty")
         humans = tuple(HumanSpec(int(field("trajectory", int, source=h, where=f"humans[{i}].")),
                                  field("world_offset", "vector", 3, h, f"humans[{i}].")) for i, h in enumerate(humans))
+        limits = data.get("limits", "urdf")
+        if limits not in LIMITS:
+            raise ScenarioError(f"scenario '{path}': field 'limits' must be one of {', '.join(LIMITS)}, got {limits!r}")
         selections = {}
         for name, known in (("approaches", APPROACHES), ("metrics", METRICS)):
             chosen = tuple(data.get(name, known))
@@ -96,10 +122,22 @@ class Scenario:
             selections[name] = chosen
         return cls(
             name=field("name", str), description=str(data.get("description", "")), human_kind=kind,
-            start=field("start", "vector", 7), goal_name=goal, goals=goals,
+            paper_start=field("start", "vector", 7), goal_name=goal, goals=goals, limits=limits,
             robot_base=field("robot_base", "vector", 3), target_object=field("target_object", "vector", 3),
             humans=humans, **selections,
         )
+
+
+@functools.cache
+def in_limit_start(paper_start):
+    """The iiwa configuration within its position limits whose tool pose is nearest to that of
+    ``paper_start`` (a tuple of joint values) in the arm's posture: one descent of
+    :meth:`Robot.ik` from ``paper_start`` clipped to the limits, without restarts (which find
+    fits as close in other postures), the orientation weighted by :data:`START_ORIENTATION_WEIGHT`."""
+    robot = Robot.iiwa14()
+    paper_start = np.asarray(paper_start)
+    q0 = np.clip(paper_start, robot.lower_limits, robot.upper_limits)
+    return robot.ik(robot.fk(paper_start, "tool0"), q0, restarts=0, orientation_weight=START_ORIENTATION_WEIGHT)
 
 
 def paper_scenarios():

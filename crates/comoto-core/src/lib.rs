@@ -21,7 +21,7 @@ pub mod trajectory;
 
 pub use error::{Error, Result};
 pub use geometry::{Obstacle, Shape, SignedDistance};
-pub use robot::{IIWA14_URDF, Joint, JointKind, Link, PackageMap, Robot, UrdfOptions};
+pub use robot::{IIWA14_URDF, IkResult, IkSettings, Joint, JointKind, Link, PackageMap, Robot, UrdfOptions};
 pub use human::HumanPrediction;
 pub use problem::{Limits, Problem};
 pub use sco::{ScoResult, ScoSettings, ScoStatus, solve};

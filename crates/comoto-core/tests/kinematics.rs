@@ -73,3 +73,27 @@ fn checked_calls_refuse_bad_configurations() {
     assert!(robot.jacobian(&[0.0; 7], 99, &Point3::origin()).is_err());
     assert!(robot.link_index("hand").unwrap_err().to_string().contains("link_7"));
 }
+
+#[test]
+fn ik_recovers_reachable_poses_within_the_limits_and_reports_unreachable_ones() {
+    let robot = Robot::iiwa14();
+    let tool = robot.link_index("tool0").unwrap();
+    let settings = comoto_core::IkSettings::default();
+    let mut rng = Rng::new(11);
+    for _ in 0..30 {
+        let target = robot.fk(&rng.configuration(&robot)).unwrap()[tool];
+        let q0 = rng.configuration(&robot);
+        let result = robot.ik(&target, &q0, tool, &settings).unwrap();
+        assert!(result.converged, "{result:?}");
+        let reached = robot.fk(&result.q).unwrap()[tool];
+        assert!((reached.translation.vector - target.translation.vector).norm() < 1e-9);
+        assert!(reached.rotation.angle_to(&target.rotation) < 1e-9);
+        assert!(result.q.iter().zip(robot.joints()).all(|(q, j)| *q >= j.lower && *q <= j.upper));
+    }
+    // 2 m away: beyond the arm's 1.3 m reach.
+    let far = nalgebra::Isometry3::translation(2.0, 0.0, 0.5);
+    let result = robot.ik(&far, &[0.0; 7], tool, &comoto_core::IkSettings { restarts: 2, ..Default::default() }).unwrap();
+    assert!(!result.converged && result.position_error > 0.6);
+    let nan = nalgebra::Isometry3::translation(f64::NAN, 0.0, 0.5);
+    assert!(robot.ik(&nan, &[0.0; 7], tool, &settings).unwrap_err().to_string().starts_with("pose:"));
+}

@@ -4,13 +4,13 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use comoto_core::{PackageMap, Robot, UrdfOptions};
+use comoto_core::{IkSettings, PackageMap, Robot, UrdfOptions};
 use nalgebra::Point3;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{matrix, py_err};
+use crate::convert::{isometry, matrix, py_err};
 use crate::geometry::{PyObstacle, vector};
 
 /// A robot arm read from URDF (built by `comoto.Robot`).
@@ -112,6 +112,28 @@ impl PyRobot {
         let link = self.inner.link_index(link).map_err(py_err)?;
         let j = self.inner.jacobian(&vector(q), link, &Point3::from(point)).map_err(py_err)?;
         Ok(Array2::from_shape_fn((6, j.ncols()), |(r, c)| j[(r, c)]).into_pyarray(py))
+    }
+
+    /// Inverse kinematics of `link` to the 4 x 4 `pose`, from `q0`:
+    /// (q, converged, position error, orientation error, iterations).
+    #[allow(clippy::too_many_arguments)]
+    fn ik(
+        &self,
+        pose: PyReadonlyArray2<'_, f64>,
+        q0: PyReadonlyArray1<'_, f64>,
+        link: &str,
+        position_tolerance: f64,
+        orientation_tolerance: f64,
+        max_iter: usize,
+        restarts: usize,
+        seed: u64,
+        orientation_weight: f64,
+    ) -> PyResult<(Vec<f64>, bool, f64, f64, usize)> {
+        let link = self.inner.link_index(link).map_err(py_err)?;
+        let target = isometry(pose).map_err(py_err)?;
+        let settings = IkSettings { position_tolerance, orientation_tolerance, max_iter, restarts, seed, orientation_weight };
+        let r = self.inner.ik(&target, &vector(q0), link, &settings).map_err(py_err)?;
+        Ok((r.q, r.converged, r.position_error, r.orientation_error, r.iterations))
     }
 
     /// Signed distance between a link and an obstacle: (distance, point on the link, point on the

@@ -1,10 +1,11 @@
 //! The robot model: a kinematic tree read from URDF, the serial chain that is actuated, forward
-//! kinematics of every link and analytic Jacobians.
+//! kinematics of every link, analytic Jacobians and inverse kinematics.
 //!
 //! Links are stored base first, each after its parent. The actuated joints (the degrees of freedom)
 //! are the movable joints on the path from the base link to the tip link, in that order. Links that
 //! hang off the chain by fixed joints move with it; joints off the chain are held at zero.
 
+mod ik;
 mod kinematics;
 mod package;
 mod urdf;
@@ -13,6 +14,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Unit, Vector3};
 
+pub use ik::{IkResult, IkSettings};
 pub use package::PackageMap;
 pub use urdf::UrdfOptions;
 
