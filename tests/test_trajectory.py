@@ -72,3 +72,9 @@ def test_bad_input_is_refused():
         comoto.Trajectory([0.0, 1.0], np.zeros((3, 1)))
     with pytest.raises(comoto.InputError, match="joint_names"):
         comoto.Trajectory([0.0, 1.0], np.zeros((2, 2)), ["a"])
+
+
+def test_state_is_the_spline_at_one_time(wiggle):
+    for t in (-1.0, 0.0, 0.05, 0.1, 0.37, 1.1, 3.0):
+        for derivative, value in enumerate(wiggle.state(t)):
+            np.testing.assert_allclose(value, wiggle(t, derivative), atol=1e-9)

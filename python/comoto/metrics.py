@@ -3,6 +3,7 @@ frame. The human moves at 100 Hz; the robot follows its :class:`~comoto.Trajecto
 end."""
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 #: Human segments (skeleton joint pairs), spheres per segment, and radius (m) of the sphere model.
 HUMAN_SEGMENTS = ((0, 1), (1, 2), (2, 3), (0, 4), (4, 5), (4, 6), (4, 7), (7, 8), (8, 9), (9, 10))
@@ -29,8 +30,7 @@ def separation(human, robot_points):
     human_radii = np.repeat(HUMAN_RADII, HUMAN_SPHERES)
     robot_pairs = tuple((i, i + 1) for i in range(robot_points.shape[1] - 1))
     robot_centres = _spheres(robot_points, robot_pairs, (ROBOT_SPHERES,) * len(robot_pairs))
-    gaps = np.linalg.norm(human_centres[:, :, None] - robot_centres[:, None], axis=-1) - human_radii[None, :, None] - ROBOT_RADIUS
-    return gaps.min(axis=(1, 2))
+    return np.array([(cdist(h, r) - human_radii[:, None]).min() for h, r in zip(human_centres, robot_centres)]) - ROBOT_RADIUS
 
 
 def pad_human(frames, n=MIN_SAMPLES):

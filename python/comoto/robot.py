@@ -45,6 +45,14 @@ class IkResult(NamedTuple):
     iterations: int
 
 
+class UrdfSource(NamedTuple):
+    """The description a robot was read from, for other programs to build the same robot."""
+
+    text: str
+    meshes: tuple
+    """The collision mesh files it loaded, resolved."""
+
+
 class Robot:
     """A serial robot arm. Build one with :meth:`from_urdf` or :meth:`iiwa14`.
 
@@ -52,8 +60,9 @@ class Robot:
     attached off that chain move with it, and joints off the chain are held at zero.
     """
 
-    def __init__(self, core):
+    def __init__(self, core, urdf=None):
         self._core = core
+        self._urdf = urdf
 
     @classmethod
     def from_urdf(cls, path, package_paths=None, base_link=None, tip_link=None):
@@ -80,14 +89,20 @@ class Robot:
     def from_urdf_string(cls, text, base_dir=".", package_paths=None, base_link=None, tip_link=None):
         """Read URDF text; relative mesh paths start from ``base_dir``. See :meth:`from_urdf`."""
         packages = {str(name): str(Path(root).resolve()) for name, root in (package_paths or {}).items()}
-        core = _core.Robot.from_urdf_str(str(text), str(Path(base_dir).resolve()), packages, read_vertices, base_link, tip_link)
-        return cls(core)
+        meshes = []
+
+        def load_mesh(path):
+            meshes.append(Path(path))
+            return read_vertices(path)
+
+        core = _core.Robot.from_urdf_str(str(text), str(Path(base_dir).resolve()), packages, load_mesh, base_link, tip_link)
+        return cls(core, UrdfSource(str(text), tuple(meshes)))
 
     @classmethod
     def iiwa14(cls):
         """The built-in KUKA LBR iiwa 14 R820 (7 joints, ``base_link`` to ``tool0``, capsule
         collision shapes)."""
-        return cls(_core.Robot.iiwa14())
+        return cls(_core.Robot.iiwa14(), UrdfSource(cls.iiwa14_urdf_path().read_text(encoding="utf-8"), ()))
 
     @staticmethod
     def iiwa14_urdf_path():
@@ -181,6 +196,11 @@ class Robot:
         witness points, normal and gradient; see :class:`SignedDistance`."""
         distance, p_link, p_obstacle, normal, gradient = self._core.signed_distance(self._q(q), self._link(link), obstacle._core)
         return SignedDistance(distance, np.array(p_link), np.array(p_obstacle), np.array(normal), np.array(gradient))
+
+    @property
+    def urdf(self):
+        """The :class:`UrdfSource` the robot was read from."""
+        return self._urdf
 
     def __repr__(self):
         return f"Robot({self.name!r}, dof={self.dof}, {self.link_names[0]!r} -> {self.link_names[-1]!r})"

@@ -79,6 +79,17 @@ class Trajectory:
         values = self._spline(np.clip(t, self.times[0], self.times[-1]), derivative)
         return values if derivative == 0 else np.where(inside[..., None], values, 0.0)
 
+    def state(self, t):
+        """Positions, velocities and accelerations at one time ``t``: a fast path for control
+        loops (at rest outside the motion's times)."""
+        if t < self.times[0] or t > self.times[-1]:
+            q = self.positions[0 if t < self.times[0] else -1]
+            return q, np.zeros_like(q), np.zeros_like(q)
+        i = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.times) - 2)
+        c3, c2, c1, c0 = self._spline.c[:, i]
+        s = t - self.times[i]
+        return ((c3 * s + c2) * s + c1) * s + c0, (3 * c3 * s + 2 * c2) * s + c1, 6 * c3 * s + 2 * c2
+
     def sample(self, rate):
         """Times, positions, velocities and accelerations at ``rate`` Hz over the motion."""
         if not (np.isfinite(rate) and rate > 0):
