@@ -113,4 +113,5 @@ class Planner:
         candidate_goals: NDArray[np.float64],
         weights: dict[str, float | None],
         obstacles: list[Obstacle],
+        goal: NDArray[np.float64] | None = None,
     ) -> dict[str, float]: ...

@@ -95,8 +95,9 @@ def _evaluate(args):
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     limits = ", ".join(sorted({s.limits for s in scenarios}))
-    print(f"people: {source.kind} ({source.location}); profile: {args.profile}; limits: {limits}; fitting the motion predictor...")
-    run = experiment.Experiment(source, profile=args.profile, seed=args.seed)
+    print(f"people: {source.kind} ({source.location}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
+          "fitting the motion predictor...")
+    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute)
     results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
     summary = stats.summarize(results["trials"])
     results["scenarios"] = summary
@@ -131,6 +132,8 @@ def main(argv=None):
     run.add_argument("--limits", choices=["urdf", "paper"],
                      help="the real arm's limits from an in-limit start, or the paper's +-2 pi without velocity limits from its start "
                           "(default: each scenario's, the real arm's in the shipped ones)")
+    run.add_argument("--execute", choices=["mujoco", "kinematic"], default="mujoco",
+                     help="run every motion in MuJoCo (default), or keep the ideal trajectories")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--jobs", type=int, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")

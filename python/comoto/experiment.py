@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import baselines, metrics
+from . import baselines, metrics, sim
 from .human import ReachPredictor, Skeleton, load_recorded, synthetic
 from .human._recorded import get_data_home
 from .planner import Planner, Weights
@@ -17,8 +17,11 @@ from .robot import Robot
 
 #: Joint limits of the paper's runs: its start breaks the iiwa description's limits on a4 and a6.
 PAPER_LIMITS = (np.full(7, -2 * np.pi), np.full(7, 2 * np.pi))
-#: Waypoint-to-goal tolerance for "goal reached" (rad).
-GOAL_TOLERANCE = 1e-3
+#: Every run lasts this long after the observation (s): each approach is measured until it is at
+#: its goal, then holding there, to the end.
+RUN_S = 5.0
+#: How motions run: in MuJoCo, or ideal (the trajectory itself).
+EXECUTIONS = ("mujoco", "kinematic")
 N_OBSERVED = 100
 TEST_TRAJECTORIES = (120, 124, 144, 204, 240)
 
@@ -62,10 +65,12 @@ class MotionSource:
 class Experiment:
     """Everything shared by the trials of one run."""
 
-    def __init__(self, source, profile="default", seed=0):
+    def __init__(self, source, profile="default", seed=0, execution="mujoco"):
         if profile not in PROFILES:
             raise ValueError(f"profile: expected one of {', '.join(PROFILES)}, got {profile!r}")
-        self.source, self.profile, self.seed = source, profile, seed
+        if execution not in EXECUTIONS:
+            raise ValueError(f"execution: expected one of {', '.join(EXECUTIONS)}, got {execution!r}")
+        self.source, self.profile, self.seed, self.execution = source, profile, seed, execution
         self.weights, legibility = PROFILES[profile]
         self.robot = Robot.iiwa14()
         self.points = self.robot.cost_points()
@@ -95,9 +100,36 @@ class Experiment:
         return {"profile": self.profile, "seed": self.seed, "weights": self.weights.as_dict(), "data_source": self.source.location,
                 "timesteps": self.planner.timesteps, "dt": self.planner.dt, "n_observed": N_OBSERVED}
 
+    def execution_of(self, scenario):
+        """How a scenario's motions run: in MuJoCo, unless the experiment keeps them ideal or the
+        scenario plans with the paper's limits, which the real arm cannot follow."""
+        return "kinematic" if scenario.limits == "paper" else self.execution
+
+    def run_motion(self, approach, trajectory, truth, execution):
+        """Run one approach's motion for :data:`RUN_S` against the person ``truth`` (100 Hz):
+        ``(motion, joint values at 100 Hz, metrics of the run)``. Speed-Adjusted follows its
+        trajectory at the pace its speed law sets from the separation, in the loop."""
+        speed = baselines.speed_fraction if approach == "speed-adjusted" else None
+        times = np.arange(len(truth)) / metrics.HUMAN_HZ
+        limits = self.robot.velocity_limits
+        if execution == "mujoco":
+            run = sim.execute(self.robot, trajectory, person=truth, duration=RUN_S, speed=speed)
+            step = int(round(1.0 / (metrics.HUMAN_HZ * sim.TIMESTEP)))
+            motion, q = run.trajectory(), run.positions[::step]
+            measured = {"peak_speed_ratio": float((np.abs(run.velocities) / limits).max()), "tracking_error_mm": 1e3 * float(run.tool_error.max()),
+                        "contact_time": run.contact_time, "peak_penetration_mm": 1e3 * run.peak_penetration}
+        else:
+            motion = baselines.speed_adjusted(self.robot, self.points, trajectory, truth, cap_s=RUN_S)[0] if speed else trajectory
+            q = motion(times)
+            measured = {"peak_speed_ratio": float(motion.peak_ratio(limits).max()), "tracking_error_mm": 0.0,
+                        "contact_time": float("nan"), "peak_penetration_mm": float("nan")}
+        measured["goal_time"] = metrics.settling_time(times, q, trajectory.positions[-1])
+        return motion, q, measured
+
     def trial(self, scenario, spec):
-        """Metrics of every approach of ``scenario`` against the person ``spec``, and the
-        separation over time of each: ``({approach: {metric: value}}, {approach: array})``."""
+        """Metrics of every approach of ``scenario`` against the person ``spec``, measured on what
+        was executed, and the separation over time of each: ``({approach: {metric: value}},
+        {approach: array})``."""
         motion = self.source.motion(spec.trajectory)
         if scenario.human_kind == "still":
             motion = motion.still()
@@ -108,12 +140,16 @@ class Experiment:
         target = scenario.to_base(scenario.target_object)
         ee_goals = np.array([self.robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
         start, goal = scenario.start, scenario.goal
-        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:])
+        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=int(round(RUN_S * metrics.HUMAN_HZ)) + 1)
         planners = self.planners(scenario.limits)
+        execution = self.execution_of(scenario)
 
         results = {}
         nominal = planners["comoto"].nominal(start, goal)
         results["nominal"] = (nominal.trajectory, nominal.solve_time, nominal.status)
+        # Speed-Adjusted plans nothing beyond the nominal: its speed law runs while it moves.
+        results["speed-adjusted"] = (nominal.trajectory, nominal.solve_time, nominal.status)
+
         def plan(planner, h, w):
             return planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
 
@@ -123,31 +159,33 @@ class Experiment:
             if name in scenario.approaches:
                 r = run()
                 results[name] = (r.trajectory, r.solve_time, r.status)
-        if "speed-adjusted" in scenario.approaches:
-            started = time.perf_counter()
-            trajectory, _ = baselines.speed_adjusted(self.robot, self.points, nominal.trajectory, ground_truth, cap_s=len(ground_truth) / metrics.HUMAN_HZ)
-            results["speed-adjusted"] = (trajectory, time.perf_counter() - started + nominal.solve_time, "Simulated")
 
+        waypoint_times = self.planner.times
         _, ee_nominal = metrics.body_points(self.robot, self.points, nominal.trajectory.positions)
+        evaluate = {"nominal": Weights(distance=None, visibility=None, legibility=None, smoothness=None),
+                    "legibility": Weights(distance=None, visibility=None, nominal=None, smoothness=None)}
         out, separations = {}, {}
         for name in scenario.approaches:
             trajectory, plan_time, status = results[name]
-            m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, trajectory, ground_truth, target)
-            waypoints = trajectory(self.planner.times)
-            _, ee = metrics.body_points(self.robot, self.points, waypoints)
-            terms = {mode: planners[mode].evaluate(waypoints, human, nominal=nominal, target_object=target, candidate_goals=ee_goals,
-                                                          weights=Weights(distance=None, visibility=None, smoothness=None))
-                     for mode in ("dragan", "comoto_code")}
-            m["leg"] = 100.0 * (1.0 - terms["dragan"]["legibility"])
-            m["leg_cc"] = 100.0 * (1.0 - terms["comoto_code"]["legibility"])
+            motion, q, measured = self.run_motion(name, trajectory, ground_truth, execution)
+            m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, ground_truth, target)
+            # Legibility over the whole motion to the real goal, at the planner's number of waypoints;
+            # closeness to the nominal at the nominal's times.
+            end = measured["goal_time"] or RUN_S
+            to_goal = motion(np.linspace(0.0, max(end, waypoint_times[-1]), len(waypoint_times)))
+            args = {"nominal": nominal, "target_object": target, "candidate_goals": ee_goals}
+            for mode, key in (("dragan", "leg"), ("comoto_code", "leg_cc")):
+                terms = planners[mode].evaluate(to_goal, human, weights=evaluate["legibility"], goal=goal, **args)
+                m[key] = 100.0 * (1.0 - terms["legibility"])
+            aligned = motion(waypoint_times)
             if name == "nominal":
                 m["nom"] = m["nom_sq"] = float("nan")
             else:
-                m["nom"] = metrics.nominal_deviation(ee, ee_nominal)
-                m["nom_sq"] = terms["dragan"]["nominal"]
-            m["goal_reached"] = float(np.abs(waypoints[-1] - goal).max() < GOAL_TOLERANCE)
+                m["nom"] = metrics.nominal_deviation(metrics.body_points(self.robot, self.points, aligned)[1], ee_nominal)
+                m["nom_sq"] = planners["dragan"].evaluate(aligned, human, weights=evaluate["nominal"], **args)["nominal"]
+            m["goal_reached"] = float(measured["goal_time"] is not None)
             m["plan_time"] = plan_time
-            m["peak_speed_ratio"] = float(trajectory.peak_ratio(self.robot.velocity_limits).max())
+            m.update((k, v) for k, v in measured.items() if k != "goal_time")
             m["status"] = status
             out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k == "status"}
         return out, separations
@@ -167,7 +205,8 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
     reason and the run goes on."""
     global _SHARED
     out_dir = Path(out_dir)
-    config = {**experiment.config(), "limits": {s.name: s.limits for s in scenarios}}
+    config = {**experiment.config(), "limits": {s.name: s.limits for s in scenarios},
+              "execution": {s.name: experiment.execution_of(s) for s in scenarios}, "run_s": RUN_S}
     results = {"config": config, "data": experiment.source.kind, "trials": [], "failures": []}
     separations = {}
     tasks = [(scenario, spec) for scenario in scenarios for spec in scenario.humans]
@@ -184,7 +223,7 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
             results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "approaches": trial})
             separations.setdefault(scenario.name, []).append(separation)
             for approach, values in trial.items():
-                if values["status"] not in ("Converged", "Simulated"):
+                if values["status"] != "Converged":
                     results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "approach": approach,
                                                 "reason": f"planner status {values['status']} (metrics kept)"})
             progress(f"{label}: done ({time.perf_counter() - started:.0f} s)")

@@ -13,6 +13,8 @@ ROBOT_SPHERES, ROBOT_RADIUS = 20, 0.15
 DST_THRESHOLD_M = 0.20
 VIS_THRESHOLD_RAD = np.deg2rad(80.0)
 MIN_SAMPLES = 200
+#: The arm counts as at its goal within this of it on every joint (rad).
+GOAL_TOLERANCE = 1e-3
 HUMAN_HZ = 100.0
 
 
@@ -63,10 +65,18 @@ def angles(target, head, ee):
     return np.arccos(np.clip(cos, -1, 1))
 
 
-def trajectory_metrics(robot, points, trajectory, human, target, head_index=5):
-    """Dst (%), Vis (%), the minimum separation (m) and the separation over time of a trajectory
-    against ground-truth skeletons ``human`` (K, 11, 3) at 100 Hz."""
-    q = robot_timeline(trajectory, len(human))
+def settling_time(times, positions, goal, tolerance=GOAL_TOLERANCE):
+    """From when on ``positions`` (at ``times``) stay within ``tolerance`` of ``goal`` on every
+    joint, or ``None`` if they are not there at the end."""
+    away = np.flatnonzero(np.abs(np.asarray(positions) - goal).max(axis=1) > tolerance)
+    if len(away) == 0:
+        return float(times[0])
+    return float(times[away[-1] + 1]) if away[-1] + 1 < len(times) else None
+
+
+def trajectory_metrics(robot, points, q, human, target, head_index=5):
+    """Dst (%), Vis (%), the minimum separation (m) and the separation over time of the robot at
+    joint values ``q`` (K, dof) against ground-truth skeletons ``human`` (K, 11, 3), both at 100 Hz."""
     body, ee = body_points(robot, points, q)
     d = separation(human, body)
     visible = angles(target, human[:, head_index], ee) < VIS_THRESHOLD_RAD

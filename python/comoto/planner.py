@@ -202,9 +202,11 @@ class Planner:
         args = self._scene(human, nominal, target_object, candidate_goals, weights, start, goal, obstacles)
         return self._result(self._core.plan(start, goal, *args))
 
-    def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None):
-        """The unweighted value of every term of ``weights`` on ``trajectory`` (its first and last
-        waypoints are taken as start and goal): the same implementation the optimizer minimizes."""
+    def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, goal=None):
+        """The unweighted value of every term of ``weights`` on ``trajectory`` (its first waypoint
+        is taken as the start; ``goal``, by default its last, as the goal that legibility is
+        measured towards): the same implementation the optimizer minimizes."""
         trajectory = as_float_array(getattr(trajectory, "positions", trajectory), "trajectory", shape=(self.timesteps, self.robot.dof))
-        args = self._scene(human, nominal, target_object, candidate_goals, weights, trajectory[0], trajectory[-1], obstacles)
-        return dict(self._core.evaluate(trajectory, *args))
+        goal = trajectory[-1] if goal is None else self._q(goal, "goal")
+        args = self._scene(human, nominal, target_object, candidate_goals, weights, trajectory[0], goal, obstacles)
+        return dict(self._core.evaluate(trajectory, *args, goal))

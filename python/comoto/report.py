@@ -8,7 +8,8 @@ from .stats import HIGHER_IS_BETTER
 
 APPROACH_NAMES = {"comoto": "CoMOTO", "nominal": "Nominal", "speed-adjusted": "Speed-Adj", "legible": "Legible", "dist-vis": "Dist+Vis"}
 COLUMNS = (("dst", "Dst %"), ("vis", "Vis %"), ("leg", "Leg"), ("leg_cc", "Leg (code)"), ("nom", "Nom (m)"),
-           ("min_sep", "min sep (m)"), ("goal_reached", "goal"), ("peak_speed_ratio", "peak v/limit"), ("plan_time", "plan (ms)"))
+           ("min_sep", "min sep (m)"), ("goal_reached", "goal"), ("peak_speed_ratio", "v/limit"), ("tracking_error_mm", "track (mm)"),
+           ("contact_time", "contact (s)"), ("peak_penetration_mm", "pen (mm)"), ("plan_time", "plan (ms)"))
 
 
 def _cell(stat, metric):
@@ -19,14 +20,14 @@ def _cell(stat, metric):
         return f"{mean * 1e3:.1f} ± {sd * 1e3:.1f}"
     if metric == "goal_reached":
         return f"{mean * 100:.0f} %"
-    digits = {"min_sep": 3, "peak_speed_ratio": 2}.get(metric, 1)
+    digits = {"min_sep": 3, "peak_speed_ratio": 2, "contact_time": 2}.get(metric, 1)
     return f"{mean:.{digits}f} ± {sd:.{digits}f}"
 
 
 def _best(summary, scenario, metric):
     """The approaches with the best mean (all of them when tied)."""
     means = {a: m[metric]["mean"] for a, m in summary[scenario].items() if metric in m and not math.isnan(m[metric]["mean"])}
-    if not means or metric in ("plan_time", "goal_reached", "peak_speed_ratio"):
+    if not means or metric in ("plan_time", "goal_reached", "peak_speed_ratio", "tracking_error_mm"):
         return set()
     best = (max if metric in HIGHER_IS_BETTER else min)(means.values())
     tied = {a for a, v in means.items() if abs(v - best) <= 1e-9 * max(1.0, abs(best))}

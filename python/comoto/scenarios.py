@@ -23,7 +23,8 @@ LIMITS = ("urdf", "paper")
 #: is fitted to the paper start's tool pose, which the real arm cannot reach: the tool's place
 #: matters more to the person than its roll.
 START_ORIENTATION_WEIGHT = 0.1
-METRICS = ("dst", "vis", "leg", "leg_cc", "nom", "nom_sq", "min_sep", "goal_reached", "peak_speed_ratio", "plan_time")
+METRICS = ("dst", "vis", "leg", "leg_cc", "nom", "nom_sq", "min_sep", "goal_reached", "peak_speed_ratio", "tracking_error_mm",
+           "contact_time", "peak_penetration_mm", "plan_time")
 
 
 class ScenarioError(InputError):

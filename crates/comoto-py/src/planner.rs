@@ -196,8 +196,10 @@ impl PyPlanner {
         result_dict(py, result, self.inner.robot().dof())
     }
 
-    /// The unweighted value of every term of `weights` on a trajectory.
+    /// The unweighted value of every term of `weights` on a trajectory, towards `goal` (its last
+    /// waypoint by default).
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (trajectory, human, nominal, target_object, candidate_goals, weights, obstacles, goal=None))]
     fn evaluate(
         &self,
         trajectory: PyReadonlyArray2<'_, f64>,
@@ -207,12 +209,14 @@ impl PyPlanner {
         candidate_goals: PyReadonlyArray2<'_, f64>,
         weights: HashMap<String, Option<f64>>,
         obstacles: Vec<PyRef<'_, PyObstacle>>,
+        goal: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<HashMap<&'static str, f64>> {
         let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
         let x: Vec<f64> = trajectory.as_array().iter().copied().collect();
         let dof = self.inner.robot().dof();
         let n = x.len() / dof.max(1);
-        let (start, goal) = (x[..dof].to_vec(), x[(n - 1) * dof..].to_vec());
+        let start = x[..dof].to_vec();
+        let goal = goal.map_or_else(|| x[(n - 1) * dof..].to_vec(), vector);
         let problem = self.inner.comoto_problem(start, goal, &args.scene, &args.weights, &args.obstacles).map_err(py_err)?;
         let state = problem.state(&x).map_err(py_err)?;
         Ok(problem.term_values(&state).into_iter().collect())

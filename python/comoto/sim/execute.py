@@ -13,8 +13,6 @@ from .model import TIMESTEP, build, limb_lengths
 #: Tracking gains: the error dynamics e'' + KD e' + KP e = 0 of computed-torque control, critically
 #: damped at 30 rad/s (1/s^2, 1/s).
 KP, KD = 900.0, 60.0
-#: The arm counts as at its goal within this of it on every joint (rad).
-GOAL_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -44,7 +42,8 @@ class Execution:
     """The deepest :class:`Contact` of every physics step in contact with the person."""
     joint_names: tuple
     goal_time: float | None
-    """From when on the arm stays at its goal (``None``: it never settles there)."""
+    """From when on the arm stays at its goal (:func:`comoto.metrics.settling_time`; ``None``:
+    it is not there at the end)."""
 
     @property
     def reached(self):
@@ -176,8 +175,6 @@ def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, spee
 
     tool = np.array([robot.fk(q, tip)[:3, 3] for q in positions])
     tool_ref = np.array([robot.fk(q, tip)[:3, 3] for q in commanded])
-    goal = trajectory.positions[-1]
-    away = np.flatnonzero(np.abs(positions - goal).max(axis=1) > GOAL_TOLERANCE)
-    goal_time = float(times[0]) if len(away) == 0 else (float(times[away[-1] + 1]) if away[-1] + 1 < len(times) else None)
+    goal_time = metrics.settling_time(times, positions, trajectory.positions[-1])
     return Execution(times, positions, velocities, commanded, np.linalg.norm(tool - tool_ref, axis=1), tuple(contacts),
                      tuple(robot.joint_names), goal_time)
