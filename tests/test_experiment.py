@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import comoto
-from comoto import baselines, metrics
+from comoto import baselines, experiment, metrics
 from comoto.cli import main
 from comoto.scenarios import SCENARIO_DIR, Scenario, ScenarioError, in_limit_start, paper_scenarios
 from conftest import PAPER_LIMITS, Q_FAR, Q_START, reaching_person
@@ -134,6 +134,10 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     assert results["scenarios"]["two"]["nominal"]["goal_reached"]["mean"] == 1.0
     assert [f["human"] for f in results["failures"]] == [7] and "trajectory 7" in results["failures"][0]["reason"]
     assert set(results["stats"]["two"]) == {"dst", "vis", "leg", "leg_cc", "nom"}
+    assert results["config"]["execution"] == {"two": "mujoco"} and results["config"]["limits"] == {"two": "urdf"}
+    for approach in results["scenarios"]["two"].values():
+        assert {"peak_speed_ratio", "tracking_error_mm", "contact_time", "peak_penetration_mm"} <= set(approach)
+        assert max(approach["tracking_error_mm"]["values"]) < 10.0
     for name in ("table.md", "table.csv", "radar_two.png", "separation_two.png"):
         assert (out / name).stat().st_size > 0
     # An existing output folder is kept unless --force.
@@ -185,3 +189,37 @@ def test_the_real_arm_starts_within_its_limits_near_the_paper_start_tool_pose():
     np.testing.assert_array_equal(paper.start, scenario.paper_start)
     with pytest.raises(comoto.InputError, match="limits"):
         scenario.with_limits("loose")
+
+
+@pytest.mark.parametrize("people", ["synthetic", "recorded"])
+def test_every_approach_plans_within_the_real_limits(people, request, monkeypatch, tmp_path):
+    """Kinematic runs: each approach's motion is its plan (Speed-Adjusted's, the nominal slowed)."""
+    monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
+    data = request.getfixturevalue("recorded_dir") if people == "recorded" else None
+    source = experiment.MotionSource.choose(data, n_train=30)
+    run = experiment.Experiment(source, execution="kinematic")
+    robot = run.robot
+    for scenario in paper_scenarios():
+        trial, _ = run.trial(scenario, scenario.humans[0])
+        for approach, values in trial.items():
+            assert values["status"] == "Converged", (scenario.name, approach, values["status"])
+            assert values["peak_speed_ratio"] <= 1 + 1e-6, (scenario.name, approach)
+            if approach != "speed-adjusted":
+                assert values["goal_reached"] == 1.0
+    # Positions too, along the motion (the ratio above covers velocities).
+    scenario = paper_scenarios()[2]
+    result = run.planners("urdf")["comoto"].nominal(scenario.start, scenario.goal)
+    result.trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+
+
+def test_the_paper_limits_and_the_ideal_motions_stay_available(tmp_path, monkeypatch):
+    monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
+    scenario = tmp_path / "one.toml"
+    head, _, _ = SCENARIO.replace('name = "reaching-far"', 'name = "one"').partition("[[humans]]")
+    scenario.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\n")
+    out = tmp_path / "paper"
+    assert main(["evaluate", "--scenario", str(scenario), "--out", str(out), "--limits", "paper"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["config"]["limits"] == {"one": "paper"} and results["config"]["execution"] == {"one": "kinematic"}
+    # Without velocity limits the paper's plans outrun the real arm.
+    assert results["scenarios"]["one"]["comoto"]["peak_speed_ratio"]["mean"] > 1.5

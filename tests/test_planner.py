@@ -194,3 +194,15 @@ def test_planning_works_for_another_arm(reference_dir, person):
     assert result.success and result.trajectory.positions.shape == (20, 6)
     np.testing.assert_allclose(result.trajectory.positions[-1], goal, atol=1e-9)
     assert all(np.isfinite(v) for v in result.costs.values())
+
+
+def test_evaluate_measures_legibility_towards_the_goal_given(paper_planner, person):
+    nominal = paper_planner.nominal(Q_START, Q_FAR)
+    halfway = nominal.trajectory(np.linspace(0, 0.95, 20))  # the first half, stretched
+    args = {"nominal": nominal, "target_object": TARGET, "candidate_goals": GOALS}
+    own = paper_planner.evaluate(halfway, person, **args)
+    towards_far = paper_planner.evaluate(halfway, person, goal=Q_FAR, **args)
+    assert towards_far["legibility"] != pytest.approx(own["legibility"], abs=1e-3)
+    for term in own.keys() - {"legibility"}:
+        assert towards_far[term] == own[term], term
+    assert paper_planner.evaluate(nominal.trajectory, person, goal=Q_FAR, **args) == paper_planner.evaluate(nominal.trajectory, person, **args)
