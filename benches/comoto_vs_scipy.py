@@ -10,13 +10,12 @@ Run: python benches/comoto_vs_scipy.py [--runs 30]
 """
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
+from _timing import median_time
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import comoto  # noqa: E402
@@ -88,15 +87,6 @@ def objective(planner, trajectory, human, nominal, weights):
     return sum(getattr(weights, name) * value for name, value in costs.items())
 
 
-def median_time(f, runs):
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        out = f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30, help="comoto runs per size (the reference runs a tenth as often)")
@@ -105,12 +95,12 @@ def main():
     weights = comoto.Weights()
     print(f"{'':22s}{'median':>12s}{'status':>14s}{'objective':>14s}")
     for n in (20, 50, 100):
-        planner = comoto.Planner(robot, timesteps=n, joint_limits=PAPER_LIMITS)
+        planner = comoto.Planner(robot, timesteps=n, joint_limits=PAPER_LIMITS, velocity_limits=None)
         human = reaching_person(n)
-        nominal = planner.nominal(Q_START, Q_FAR).trajectory
+        nominal = planner.nominal(Q_START, Q_FAR).trajectory.positions
         plan = lambda: planner.plan(Q_START, Q_FAR, human, nominal=nominal, target_object=TARGET, candidate_goals=GOALS, weights=weights)
         t_comoto, result = median_time(plan, args.runs)
-        f_comoto = objective(planner, result.trajectory, human, nominal, weights)
+        f_comoto = objective(planner, result.trajectory.positions, human, nominal, weights)
         print(f"comoto      T = {n:<5d}{t_comoto * 1e3:10.2f} ms{result.status:>14s}{f_comoto:14.4f}   ({result.iterations} iterations, {result.qp_solves} QPs, solver {result.solve_time * 1e3:.2f} ms)")
         if n != 20:
             continue

@@ -7,25 +7,15 @@ Run: python benches/execute.py [--data ../shared/data/luo_berenson_reaching/traj
 """
 
 import argparse
-import statistics
-import time
 
 import numpy as np
+from _timing import median_time
 
 from comoto import HumanPrediction, sim
 from comoto.experiment import N_OBSERVED, Experiment, MotionSource
 from comoto.human import Skeleton
 from comoto.metrics import pad_human
 from comoto.scenarios import paper_scenarios
-
-
-def timed(run, repeats):
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        out = run()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times), out
 
 
 def main():
@@ -49,7 +39,7 @@ def main():
     for limits, case in (("urdf", scenario), ("paper", scenario.with_limits("paper"))):
         planner = experiment.planners(limits)["comoto"]
         nominal = planner.nominal(case.start, case.goal)
-        seconds, result = timed(lambda: planner.plan(case.start, case.goal, human, nominal=nominal, target_object=target,
+        seconds, result = median_time(lambda: planner.plan(case.start, case.goal, human, nominal=nominal, target_object=target,
                                                      candidate_goals=goals), args.repeats)
         plans[limits] = (seconds, result)
         print(f"CoMOTO plan, {limits:5s} limits: {seconds * 1e3:6.1f} ms ({result.status}, {result.iterations} iterations, "
@@ -57,7 +47,7 @@ def main():
     print(f"  real limits / paper's: {plans['urdf'][0] / plans['paper'][0]:.1f}x the time")
 
     trajectory = plans["urdf"][1].trajectory
-    seconds, run = timed(lambda: sim.execute(experiment.robot, trajectory, person=truth, duration=2.0), args.repeats)
+    seconds, run = median_time(lambda: sim.execute(experiment.robot, trajectory, person=truth, duration=2.0), args.repeats)
     print(f"executed trial, 2 s at 1 kHz with the person: {seconds:.3f} s (target < 0.2 s), {2.0 / seconds:.0f}x faster than real time; "
           f"tracking {run.tracking_error * 1e3:.2f} mrad, tool {run.tool_error.max() * 1e3:.2f} mm")
 

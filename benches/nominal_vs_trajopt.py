@@ -155,15 +155,16 @@ def main():
     with tempfile.TemporaryDirectory() as folder:
         urdf = wide_limits_urdf(args.reference, Path(folder))
         robot = comoto.Robot.from_urdf(urdf, tip_link="tool0")
-        planner20 = comoto.Planner(robot, joint_limits=(np.full(7, -2 * np.pi), np.full(7, 2 * np.pi)))
-        straight = planner20.nominal(Q_START, Q_FAR).trajectory
+        planner20 = comoto.Planner(robot, joint_limits=(np.full(7, -2 * np.pi), np.full(7, 2 * np.pi)), velocity_limits=None)
+        straight = planner20.nominal(Q_START, Q_FAR).trajectory.positions
         centre = robot.fk(straight[10], "tool0")[:3, 3]
         obstacle = comoto.Box([BOX_SIZE] * 3, centre)
         trajopt = TrajOpt(urdf, args.reference / "tesseract/support/urdf/lbr_iiwa_14_r820.srdf", centre)
         print(f"box of {BOX_SIZE} m at {np.round(centre, 3)}; straight-line clearance {clearance(robot, straight, obstacle):.3f} m")
         print(f"{'':18s}{'median':>11s}{'clearance':>12s}{'objective':>11s}  status")
         for n in (20, 40):
-            planner = comoto.Planner(robot, timesteps=n, joint_limits=(np.full(7, -2 * np.pi), np.full(7, 2 * np.pi)), d_safe=D_SAFE)
+            planner = comoto.Planner(robot, timesteps=n, joint_limits=(np.full(7, -2 * np.pi), np.full(7, 2 * np.pi)), velocity_limits=None,
+                                     d_safe=D_SAFE)
 
             def run_comoto():
                 result = planner.nominal(Q_START, Q_FAR, obstacles=[obstacle])
@@ -173,8 +174,8 @@ def main():
             t_whole, (trajectory, ok) = median_time(lambda: (lambda r: (r[0], (r[1], r[2])))(trajopt.plan(n)), args.runs)
             t_setup, _ = median_time(lambda: (lambda r: (r[0], None))(trajopt.plan(n, max_iter=0)), args.runs)
             t_optimizer = max(t_whole - t_setup, 1e-9)
-            c_comoto, c_trajopt = clearance(robot, result.trajectory, obstacle), clearance(robot, trajectory, obstacle)
-            print(f"comoto   T = {n:<4d}{t_comoto * 1e3:9.2f} ms{c_comoto:10.4f} m{joint_motion(result.trajectory):11.4f}  {result.status}")
+            c_comoto, c_trajopt = clearance(robot, result.trajectory.positions, obstacle), clearance(robot, trajectory, obstacle)
+            print(f"comoto   T = {n:<4d}{t_comoto * 1e3:9.2f} ms{c_comoto:10.4f} m{joint_motion(result.trajectory.positions):11.4f}  {result.status}")
             print(f"TrajOpt  T = {n:<4d}{t_whole * 1e3:9.2f} ms{c_trajopt:10.4f} m{joint_motion(trajectory):11.4f}  {'ok' if ok else 'failed'}"
                   f" (optimizer alone {t_optimizer * 1e3:.2f} ms)")
             print(f"  comoto is {t_optimizer / t_comoto:.1f}x faster than TrajOpt's optimizer, {t_whole / t_comoto:.1f}x than its planning call;"

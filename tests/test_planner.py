@@ -206,3 +206,20 @@ def test_evaluate_measures_legibility_towards_the_goal_given(paper_planner, pers
     for term in own.keys() - {"legibility"}:
         assert towards_far[term] == own[term], term
     assert paper_planner.evaluate(nominal.trajectory, person, goal=Q_FAR, **args) == paper_planner.evaluate(nominal.trajectory, person, **args)
+
+
+def test_a_comoto_plan_on_the_real_arm_keeps_its_limits_sampled_at_1_khz(person):
+    from comoto.scenarios import paper_scenarios
+
+    robot = comoto.Robot.iiwa14()
+    scenario = paper_scenarios()[1]
+    planner = comoto.Planner(robot)
+    result = planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, candidate_goals=GOALS)
+    assert result.success, result.status
+    t, q, qd, _ = result.trajectory.sample(1000)
+    assert len(t) == 1901
+    assert np.all(q >= robot.lower_limits - 1e-9) and np.all(q <= robot.upper_limits + 1e-9)
+    assert np.abs(qd / robot.velocity_limits).max() <= 1 + 1e-6
+    assert np.abs(qd / robot.velocity_limits).max() > 0.99  # the limit is what shapes this plan
+    np.testing.assert_array_equal(result.trajectory.positions[-1], scenario.goal)
+    np.testing.assert_allclose(q[-1], scenario.goal, atol=1e-12)

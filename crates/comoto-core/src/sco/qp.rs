@@ -15,8 +15,8 @@
 //! for the rest of the solve, which keeps the pattern.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), the
-//! velocities of the same knots (the spline is at rest at both ends), then one slack per hinge and
-//! one per norm. Rows, in cone order: the spline's continuity, the position limits of guarded
+//! velocities of the same knots while limits need them (rate limits, or a guarded knot; the spline
+//! is at rest at both ends), then one slack per hinge and one per norm. Rows, in cone order: the spline's continuity, the position limits of guarded
 //! knots, velocity and acceleration limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a
 //! second-order cone `(s, c + J delta)` per norm.
 
@@ -124,6 +124,8 @@ pub(crate) struct Qp {
     settings: DefaultSettings<f64>,
     /// Free knots whose position limits are rows.
     guarded: Vec<bool>,
+    /// Knot velocity variables: one per free variable while limits need them, else none.
+    n_velocities: usize,
     /// The knot velocities of the last solution.
     velocities: Vec<f64>,
 }
@@ -162,6 +164,7 @@ impl Qp {
             solver: None,
             settings,
             guarded: vec![false; n_free],
+            n_velocities: 0,
             velocities: vec![0.0; n_free],
         }
     }
@@ -211,6 +214,10 @@ impl Qp {
                 Err(status) => return QpOutcome::Failed(status),
             };
             // An unguarded knot pushed past a limit is guarded and the step solved again.
+            if self.n_velocities == 0 {
+                let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
+                self.velocities.copy_from_slice(&spline::knot_velocities(&next, dof, dt)[dof..dof + self.n_free]);
+            }
             let mut overshoot = false;
             for i in 0..self.n_free {
                 if !self.guarded[i] && near(i % dof, x[dof + i] + step[dof + i], self.velocities[i], 0.0) {
@@ -257,7 +264,9 @@ impl Qp {
                 let (n_free, dof) = (self.n_free, self.dof);
                 let mut step = vec![0.0; self.n_timesteps * dof];
                 step[dof..dof + n_free].copy_from_slice(&solver.solution.x[..n_free]);
-                self.velocities.copy_from_slice(&solver.solution.x[n_free..2 * n_free]);
+                if self.n_velocities > 0 {
+                    self.velocities.copy_from_slice(&solver.solution.x[n_free..2 * n_free]);
+                }
                 Ok(step)
             }
             status => Err(status),
@@ -291,6 +300,11 @@ impl Qp {
         let (dof, n, dt) = (self.dof, self.n_timesteps, problem.dt_s());
         let n_free = self.n_free;
         let n_hinges = model.hinges.len();
+        let limits = problem.limits();
+        // Knot velocities enter only where limits bound the motion between waypoints.
+        let rates = limits.velocity.is_some() || limits.acceleration.is_some();
+        self.n_velocities = if rates || self.guarded.iter().any(|g| *g) { n_free } else { 0 };
+        let n_slack_start = n_free + self.n_velocities;
         self.p.clear();
         self.a.clear();
         self.q.clear();
@@ -322,13 +336,13 @@ impl Qp {
             self.p.push(i, i, g.abs().max(floor) / trust);
         }
         self.q.extend_from_slice(&model.gradient[dof..dof + n_free]);
-        self.q.extend(std::iter::repeat_n(0.0, n_free));
+        self.q.extend(std::iter::repeat_n(0.0, self.n_velocities));
         self.q.extend(model.hinges.iter().map(|h| h.weight));
         self.q.extend(model.norms.iter().map(|s| s.weight));
 
         // The knot velocities make the spline through x + delta twice differentiable.
         let mut row = 0;
-        for t in 1..n - 1 {
+        for t in (1..n - 1).filter(|_| self.n_velocities > 0) {
             for j in 0..dof {
                 let i = t * dof + j;
                 let [before, at, after] = spline::KNOT_CONTINUITY;
@@ -348,10 +362,11 @@ impl Qp {
                 row += 1;
             }
         }
-        self.cones.push(SupportedConeT::ZeroConeT(row));
+        if row > 0 {
+            self.cones.push(SupportedConeT::ZeroConeT(row));
+        }
         let first_inequality = row;
 
-        let limits = problem.limits();
         let points = self.knot_points();
         for i in 0..n_free {
             if !self.guarded[i] {
@@ -388,7 +403,7 @@ impl Qp {
             }
         }
         for (k, h) in model.hinges.iter().enumerate() {
-            let slack = 2 * n_free + k;
+            let slack = n_slack_start + k;
             for &(i, coefficient) in &h.entries {
                 if let Some(c) = self.column(i) {
                     self.a.push(row, c, coefficient);
@@ -402,7 +417,7 @@ impl Qp {
         }
         self.cones.push(SupportedConeT::NonnegativeConeT(row - first_inequality));
         for (k, s) in model.norms.iter().enumerate() {
-            self.a.push(row, 2 * n_free + n_hinges + k, -1.0);
+            self.a.push(row, n_slack_start + n_hinges + k, -1.0);
             self.b.push(0.0);
             for &(i, column) in &s.entries {
                 if let Some(c) = self.column(i) {
