@@ -193,23 +193,18 @@ def test_the_real_arm_starts_within_its_limits_near_the_paper_start_tool_pose():
 
 @pytest.mark.parametrize("people", ["synthetic", "recorded"])
 def test_every_approach_plans_within_the_real_limits(people, request, monkeypatch, tmp_path):
-    """Kinematic runs: each approach's motion is its plan (Speed-Adjusted's, the nominal slowed)."""
+    """Speed-Adjusted's motion is its nominal, slowed: it keeps the limits if the nominal does."""
     monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
     data = request.getfixturevalue("recorded_dir") if people == "recorded" else None
     source = experiment.MotionSource.choose(data, n_train=30)
-    run = experiment.Experiment(source, execution="kinematic")
+    run = experiment.Experiment(source)
     robot = run.robot
     for scenario in paper_scenarios():
-        trial, _ = run.trial(scenario, scenario.humans[0])
-        for approach, values in trial.items():
-            assert values["status"] == "Converged", (scenario.name, approach, values["status"])
-            assert values["peak_speed_ratio"] <= 1 + 1e-6, (scenario.name, approach)
-            if approach != "speed-adjusted":
-                assert values["goal_reached"] == 1.0
-    # Positions too, along the motion (the ratio above covers velocities).
-    scenario = paper_scenarios()[2]
-    result = run.planners("urdf")["comoto"].nominal(scenario.start, scenario.goal)
-    result.trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+        plans = run.plan(scenario, scenario.humans[0])
+        for approach, result in plans.results.items():
+            assert result.success, (scenario.name, approach, result.status)
+            result.trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+            np.testing.assert_array_equal(result.trajectory.positions[-1], scenario.goal)
 
 
 def test_the_paper_limits_and_the_ideal_motions_stay_available(tmp_path, monkeypatch):

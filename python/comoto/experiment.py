@@ -62,6 +62,21 @@ class MotionSource:
         return self.motions[number]
 
 
+@dataclass(frozen=True)
+class Plans:
+    """What a trial plans from: the prediction, the ground truth it is measured on (100 Hz, base
+    frame), the scene, and every approach's :class:`~comoto.PlanResult` (Speed-Adjusted's is the
+    nominal it follows)."""
+
+    human: HumanPrediction
+    ground_truth: np.ndarray
+    target: np.ndarray
+    candidate_goals: np.ndarray
+    goal: np.ndarray
+    nominal: object
+    results: dict
+
+
 class Experiment:
     """Everything shared by the trials of one run."""
 
@@ -126,10 +141,9 @@ class Experiment:
         measured["goal_time"] = metrics.settling_time(times, q, trajectory.positions[-1])
         return motion, q, measured
 
-    def trial(self, scenario, spec):
-        """Metrics of every approach of ``scenario`` against the person ``spec``, measured on what
-        was executed, and the separation over time of each: ``({approach: {metric: value}},
-        {approach: array})``."""
+    def plan(self, scenario, spec):
+        """Observe the person ``spec`` of ``scenario`` for one second, predict the rest and plan
+        every approach: a :class:`Plans`."""
         motion = self.source.motion(spec.trajectory)
         if scenario.human_kind == "still":
             motion = motion.still()
@@ -140,15 +154,11 @@ class Experiment:
         target = scenario.to_base(scenario.target_object)
         ee_goals = np.array([self.robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
         start, goal = scenario.start, scenario.goal
-        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=int(round(RUN_S * metrics.HUMAN_HZ)) + 1)
         planners = self.planners(scenario.limits)
-        execution = self.execution_of(scenario)
 
-        results = {}
         nominal = planners["comoto"].nominal(start, goal)
-        results["nominal"] = (nominal.trajectory, nominal.solve_time, nominal.status)
         # Speed-Adjusted plans nothing beyond the nominal: its speed law runs while it moves.
-        results["speed-adjusted"] = (nominal.trajectory, nominal.solve_time, nominal.status)
+        results = {"nominal": nominal, "speed-adjusted": nominal}
 
         def plan(planner, h, w):
             return planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
@@ -157,25 +167,35 @@ class Experiment:
                           ("legible", lambda: plan(planners["comoto"], human, baselines.LEGIBLE_WEIGHTS)),
                           ("dist-vis", lambda: plan(planners["dist-vis"], baselines.frozen(human), baselines.DIST_VIS_WEIGHTS))):
             if name in scenario.approaches:
-                r = run()
-                results[name] = (r.trajectory, r.solve_time, r.status)
+                results[name] = run()
+        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=int(round(RUN_S * metrics.HUMAN_HZ)) + 1)
+        return Plans(human, ground_truth, target, ee_goals, goal, nominal, {a: results[a] for a in scenario.approaches})
+
+    def trial(self, scenario, spec):
+        """Metrics of every approach of ``scenario`` against the person ``spec``, measured on what
+        was executed, and the separation over time of each: ``({approach: {metric: value}},
+        {approach: array})``."""
+        plans = self.plan(scenario, spec)
+        planners = self.planners(scenario.limits)
+        execution = self.execution_of(scenario)
+        human, truth = plans.human, plans.ground_truth
+        args = {"nominal": plans.nominal, "target_object": plans.target, "candidate_goals": plans.candidate_goals}
 
         waypoint_times = self.planner.times
-        _, ee_nominal = metrics.body_points(self.robot, self.points, nominal.trajectory.positions)
+        _, ee_nominal = metrics.body_points(self.robot, self.points, plans.nominal.trajectory.positions)
         evaluate = {"nominal": Weights(distance=None, visibility=None, legibility=None, smoothness=None),
                     "legibility": Weights(distance=None, visibility=None, nominal=None, smoothness=None)}
         out, separations = {}, {}
-        for name in scenario.approaches:
-            trajectory, plan_time, status = results[name]
-            motion, q, measured = self.run_motion(name, trajectory, ground_truth, execution)
-            m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, ground_truth, target)
+        for name, result in plans.results.items():
+            trajectory, plan_time, status = result.trajectory, result.solve_time, result.status
+            motion, q, measured = self.run_motion(name, trajectory, truth, execution)
+            m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, truth, plans.target)
             # Legibility over the whole motion to the real goal, at the planner's number of waypoints;
             # closeness to the nominal at the nominal's times.
             end = measured["goal_time"] or RUN_S
             to_goal = motion(np.linspace(0.0, max(end, waypoint_times[-1]), len(waypoint_times)))
-            args = {"nominal": nominal, "target_object": target, "candidate_goals": ee_goals}
             for mode, key in (("dragan", "leg"), ("comoto_code", "leg_cc")):
-                terms = planners[mode].evaluate(to_goal, human, weights=evaluate["legibility"], goal=goal, **args)
+                terms = planners[mode].evaluate(to_goal, human, weights=evaluate["legibility"], goal=plans.goal, **args)
                 m[key] = 100.0 * (1.0 - terms["legibility"])
             aligned = motion(waypoint_times)
             if name == "nominal":
