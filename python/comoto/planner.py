@@ -99,10 +99,14 @@ class Planner:
     trust_box_size : float, optional
         Initial trust size (rad): how far a joint may move against a linear model in one step
         (TrajOpt's 0.1 by default).
+    min_approx_improve, min_approx_improve_frac : float, optional
+        Stop when a step's model promises less improvement than this, or than this fraction of
+        the objective (TrajOpt's 1e-4 and 1e-3 by default).
     """
 
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
-                 acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm", max_iter=None, trust_box_size=None):
+                 acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm",
+                 max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None):
         if not isinstance(timesteps, (int, np.integer)) or isinstance(timesteps, bool):
             raise InputError(f"timesteps: expected an integer, got {timesteps!r}")
         if joint_limits is None:
@@ -122,7 +126,8 @@ class Planner:
             acceleration = as_float_array(acceleration_limits, "acceleration_limits", shape=(robot.dof,)).tolist()
         if weights is not None and not isinstance(weights, Weights):
             raise InputError(f"weights: expected comoto.Weights, got {type(weights).__name__}")
-        sco = {k: float(v) for k, v in (("max_iter", max_iter), ("trust_box_size", trust_box_size)) if v is not None}
+        sco = {k: float(v) for k, v in (("max_iter", max_iter), ("trust_box_size", trust_box_size), ("min_approx_improve", min_approx_improve),
+                                        ("min_approx_improve_frac", min_approx_improve_frac)) if v is not None}
         self.robot = robot
         self.timesteps = int(timesteps)
         self.dt = float(dt)

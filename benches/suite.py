@@ -1,0 +1,139 @@
+"""The planner over a problem suite with the real arm's limits in force: CoMOTO problems on the
+built-in iiwa, generated from a seed (100 at T = 20 and dt = 0.1 s, 20 at T = 100 and dt = 0.02 s,
+the same 1.9 s horizon), against a tight-tolerance solve of the same suite as the quality reference.
+
+Each problem draws a start and a goal within the position limits that the velocity limits allow
+within the horizon (no joint needs more than 60 % of the horizon at its speed limit), a person
+(a synthetic reach, or a recorded one with --data, predicted from its first second by the reach
+predictor, placed in front of the robot with a random shift) and, for one problem in four, a box
+or a sphere on the nominal's path. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <= 15 ms;
+at T = 100: median <= 20 ms; the objective within 0.5 % of the reference on 95 % of the problems
+and never 2 % above it.
+
+Run: python benches/suite.py [--data ../shared/data/luo_berenson_reaching/trajectories] [--seed 0]
+"""
+
+import argparse
+from dataclasses import dataclass
+
+import numpy as np
+
+import comoto
+from comoto.human import ReachPredictor, Skeleton, load_recorded, synthetic
+from comoto.scenarios import paper_scenarios
+
+#: Tight stopping rules of the quality reference.
+TIGHT = {"min_approx_improve": 1e-9, "min_approx_improve_frac": 1e-9}
+
+
+@dataclass
+class Problem:
+    timesteps: int
+    dt: float
+    start: np.ndarray
+    goal: np.ndarray
+    human: comoto.HumanPrediction
+    obstacles: list
+
+
+def draw_pair(robot, rng, horizon, margin=0.05, share=0.6):
+    """A start and a goal within the position limits, no joint further apart than ``share`` of
+    what its velocity limit covers in ``horizon``."""
+    lower, upper = robot.lower_limits, robot.upper_limits
+    span = upper - lower
+    while True:
+        start = rng.uniform(lower + margin * span, upper - margin * span)
+        goal = rng.uniform(lower + margin * span, upper - margin * span)
+        if np.all(np.abs(goal - start) <= share * horizon * robot.velocity_limits):
+            return start, goal
+
+
+def make_suite(seed=0, n20=100, n100=20, data=None):
+    """The suite's problems, and the kinds of people they hold."""
+    rng = np.random.default_rng(seed)
+    robot = comoto.Robot.iiwa14()
+    training = synthetic(100, seed=seed)
+    predictor = ReachPredictor(random_state=seed).fit(training + [m.still() for m in training])
+    people = load_recorded(data)[0] if data else synthetic(n20 + n100, seed=seed + 1)
+    scenario = paper_scenarios()[1]
+    planners = {}
+    problems = []
+    for k, (timesteps, dt) in enumerate([(20, 0.1)] * n20 + [(100, 0.02)] * n100):
+        motion = people[k % len(people)]
+        if k % 3 == 2:
+            motion = motion.still()
+        shift = scenario.humans[0].world_offset + rng.uniform(-0.15, 0.15, size=3)
+        predictor.set_params(skeleton=Skeleton(world_offset=tuple(shift)))
+        predicted = predictor.predict(motion.frames[:100], horizon=timesteps, dt=dt)
+        human = comoto.HumanPrediction(predicted.times, scenario.to_base(predicted.means), predicted.covariances)
+        start, goal = draw_pair(robot, rng, (timesteps - 1) * dt)
+        obstacles = []
+        if k % 4 == 3:
+            planner = planners.setdefault(timesteps, comoto.Planner(robot, timesteps=timesteps, dt=dt))
+            middle = robot.fk(planner.nominal(start, goal).trajectory(0.5 * (timesteps - 1) * dt), "tool0")[:3, 3]
+            obstacles = [comoto.Box([0.1, 0.1, 0.1], middle) if k % 8 == 3 else comoto.Sphere(0.05, middle)]
+        problems.append(Problem(timesteps, dt, start, goal, human, obstacles))
+    return problems, ("recorded" if data else "synthetic")
+
+
+def solve(problems, **settings):
+    """Solve every problem with CoMOTO from its nominal; one record per problem."""
+    robot = comoto.Robot.iiwa14()
+    scenario = paper_scenarios()[1]
+    target = scenario.to_base(scenario.target_object)
+    goals = np.array([robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
+    planners = {}
+    records = []
+    for p in problems:
+        planner = planners.setdefault(p.timesteps, comoto.Planner(robot, timesteps=p.timesteps, dt=p.dt, **settings))
+        nominal = planner.nominal(p.start, p.goal, obstacles=p.obstacles)
+        result = planner.plan(p.start, p.goal, p.human, nominal=nominal, target_object=target, candidate_goals=goals, obstacles=p.obstacles)
+        traj = result.trajectory
+        lo, _, hi, _ = traj.extremes(0)
+        active = (traj.peak_ratio(robot.velocity_limits).max() > 0.999
+                  or np.any(hi > robot.upper_limits - 1e-4) or np.any(lo < robot.lower_limits + 1e-4))
+        traj.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+        records.append({"T": p.timesteps, "time": result.solve_time, "qp": result.timings["qp"], "iterations": result.iterations,
+                        "qps": result.qp_solves, "status": result.status, "objective": result.objective, "active": active})
+    return records
+
+
+def summary(records, reference, timesteps):
+    rows = [(r, ref) for r, ref in zip(records, reference) if r["T"] == timesteps]
+    if not rows:
+        return None
+    times = np.array([r["time"] for r, _ in rows]) * 1e3
+    gap = np.array([(r["objective"] - ref["objective"]) / abs(ref["objective"]) for r, ref in rows]) * 100
+    return {
+        "problems": len(rows), "median ms": np.median(times), "p95 ms": np.percentile(times, 95), "max ms": times.max(),
+        "iterations": np.median([r["iterations"] for r, _ in rows]), "QPs": np.median([r["qps"] for r, _ in rows]),
+        "Clarabel %": 100 * sum(r["qp"] for r, _ in rows) / sum(r["time"] for r, _ in rows),
+        "converged %": 100 * np.mean([r["status"] == "Converged" for r, _ in rows]),
+        "limits active %": 100 * np.mean([r["active"] for r, _ in rows]),
+        "gap <= 0.5 %": 100 * np.mean(gap <= 0.5), "max gap %": gap.max(),
+        "reference ms": np.median([ref["time"] for _, ref in rows]) * 1e3,
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", help="folder of recorded motions for the people (default: synthetic)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--n20", type=int, default=100, help="problems at T = 20")
+    parser.add_argument("--n100", type=int, default=20, help="problems at T = 100")
+    args = parser.parse_args()
+    problems, people = make_suite(args.seed, args.n20, args.n100, args.data)
+    solve(problems[:3])  # warm up
+    records, reference = solve(problems), solve(problems, **TIGHT)
+    print(f"{len(problems)} problems, {people} people, seed {args.seed}; limits: the URDF's position and velocity limits")
+    for timesteps in (20, 100):
+        s = summary(records, reference, timesteps)
+        if s:
+            print(f"T = {timesteps}: " + ", ".join(f"{k} {v:.3g}" for k, v in s.items()))
+    failed = [r["status"] for r in records if r["status"] != "Converged"]
+    if failed:
+        print("not converged:", ", ".join(sorted(set(failed))))
+
+
+if __name__ == "__main__":
+    main()
