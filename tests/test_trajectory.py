@@ -15,14 +15,16 @@ def wiggle():
     return comoto.Trajectory.from_array(positions, 0.1, ["a", "b", "c"])
 
 
-def test_it_passes_the_waypoints_at_rest_at_both_ends_with_continuous_acceleration(wiggle):
+def test_it_passes_the_waypoints_with_central_difference_velocities_at_rest_at_both_ends(wiggle):
     np.testing.assert_allclose(wiggle(wiggle.times), wiggle.positions, atol=1e-12)
     np.testing.assert_allclose(wiggle.velocities[[0, -1]], 0.0, atol=1e-12)
+    q, h = wiggle.positions, 0.1
+    np.testing.assert_allclose(wiggle.velocities[1:-1], (q[2:] - q[:-2]) / (2 * h), atol=1e-9)
     eps = 1e-9
     inner = wiggle.times[1:-1]
-    np.testing.assert_allclose(wiggle(inner - eps, 2), wiggle(inner + eps, 2), atol=1e-4)
+    np.testing.assert_allclose(wiggle(inner - eps, 1), wiggle(inner + eps, 1), atol=1e-6)
     # Velocities and accelerations are the derivatives of the positions.
-    t = np.linspace(0.01, 1.09, 50)
+    t = np.linspace(0.01, 1.09, 50) + 0.003  # off the waypoints, where acceleration may jump
     h = 1e-6
     np.testing.assert_allclose(wiggle(t, 1), (wiggle(t + h) - wiggle(t - h)) / (2 * h), atol=1e-6)
     np.testing.assert_allclose(wiggle(t, 2), (wiggle(t + h, 1) - wiggle(t - h, 1)) / (2 * h), atol=1e-5)
@@ -34,7 +36,8 @@ def test_it_holds_the_ends_outside_its_times(wiggle):
 
 
 def test_extremes_and_peak_ratios_match_a_dense_search(wiggle):
-    t = np.union1d(np.linspace(wiggle.times[0], wiggle.times[-1], 200_001), wiggle.times)
+    # Acceleration may jump at a waypoint: its extremes there are the limits from either side.
+    t = np.union1d(np.linspace(wiggle.times[0], wiggle.times[-1], 200_001), np.r_[wiggle.times, wiggle.times[1:] - 1e-12])
     for derivative in (0, 1, 2):
         lo, t_lo, hi, t_hi = wiggle.extremes(derivative)
         dense = wiggle(t, derivative)

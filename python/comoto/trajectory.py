@@ -1,8 +1,8 @@
 """The one representation of a joint motion: positions, velocities and accelerations over time from
-one time parameterization, the cubic spline through the waypoints."""
+one time parameterization, the cubic Hermite spline through the waypoints."""
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, CubicSpline
+from scipy.interpolate import CubicHermiteSpline
 
 from ._validation import as_float_array
 from .errors import InputError
@@ -11,11 +11,13 @@ from .errors import InputError
 class Trajectory:
     """A joint motion through waypoints.
 
-    By default the motion is the C2 cubic spline through the waypoints, at rest at the first and
-    the last (a clamped spline): the motion whose position, velocity and acceleration limits the
-    planner keeps between waypoints too. Given ``velocities``, it is the C1 cubic Hermite spline
-    through positions and velocities instead. Before the first time the motion holds the first
-    waypoint, after the last it holds the last, at rest.
+    The motion is the cubic Hermite spline through the waypoints' positions and velocities: the
+    interpolation a ROS joint trajectory controller performs between points that give both. By
+    default the velocities are the central differences of the positions, at rest at the first and
+    the last waypoint (a Catmull-Rom spline): the motion whose position, velocity and acceleration
+    limits the planner keeps between waypoints too. Velocity is continuous; acceleration may jump
+    at a waypoint. Before the first time the motion holds the first waypoint, after the last it
+    holds the last, at rest.
 
     Parameters
     ----------
@@ -25,7 +27,7 @@ class Trajectory:
         Joint values at those times.
     joint_names : sequence of str, optional
     velocities : (n, dof) array, optional
-        Joint velocities at the waypoints.
+        Joint velocities at the waypoints; central differences, zero at both ends, by default.
     """
 
     def __init__(self, times, positions, joint_names=None, velocities=None):
@@ -40,10 +42,10 @@ class Trajectory:
             raise InputError(f"joint_names: expected {dof} strings, got {joint_names!r}")
         self.joint_names = tuple(joint_names)
         if velocities is None:
-            self._spline = CubicSpline(self.times, self.positions, bc_type="clamped", axis=0)
-        else:
-            velocities = as_float_array(velocities, "velocities", shape=self.positions.shape)
-            self._spline = CubicHermiteSpline(self.times, self.positions, velocities, axis=0)
+            velocities = np.zeros_like(self.positions)
+            velocities[1:-1] = (self.positions[2:] - self.positions[:-2]) / (self.times[2:] - self.times[:-2])[:, None]
+        velocities = as_float_array(velocities, "velocities", shape=self.positions.shape)
+        self._spline = CubicHermiteSpline(self.times, self.positions, velocities, axis=0)
         self.velocities = self._spline(self.times, 1)
         self.accelerations = self._spline(self.times, 2)
 
@@ -75,9 +77,11 @@ class Trajectory:
         """Positions (``derivative=0``), velocities (1) or accelerations (2) at times ``t``,
         ``(len(t), dof)`` (or ``(dof,)`` for a scalar ``t``)."""
         t = np.asarray(t, dtype=float)
-        inside = (t >= self.times[0]) & (t <= self.times[-1])
         values = self._spline(np.clip(t, self.times[0], self.times[-1]), derivative)
-        return values if derivative == 0 else np.where(inside[..., None], values, 0.0)
+        if derivative == 0:
+            return np.where((t < self.times[0])[..., None], self.positions[0], np.where((t > self.times[-1])[..., None], self.positions[-1], values))
+        inside = (t >= self.times[0]) & (t <= self.times[-1])
+        return np.where(inside[..., None], values, 0.0)
 
     def state(self, t):
         """Positions, velocities and accelerations at one time ``t``: a fast path for control

@@ -1,11 +1,16 @@
-//! The motion a plan stands for between its waypoints: the C2 cubic spline through them, at rest
-//! at the start and at the goal (a clamped spline, as scipy's `CubicSpline(bc_type="clamped")`).
+//! The motion a plan stands for between its waypoints: the cubic Hermite spline through them with
+//! central-difference knot velocities, at rest at the start and at the goal (a Catmull-Rom
+//! spline; what a ROS joint trajectory controller executes from positions and velocities).
 //!
 //! A segment from waypoint `k` to `k + 1` is a cubic Bezier curve in time; its position, velocity
 //! and acceleration each stay within the convex hull of their control points. The optimizer bounds
-//! those control points, which are linear in the waypoints and the knot velocities, so that limits
-//! hold for the whole continuous motion, not only at the waypoints. Velocity bounds of this kind
-//! are exact for a segment of constant speed and conservative otherwise.
+//! those control points, which are linear in the waypoints, so that limits hold for the whole
+//! continuous motion, not only at the waypoints. Velocity bounds of this kind are exact for a
+//! segment of constant speed and conservative otherwise. Velocities are continuous; accelerations
+//! may jump at a waypoint. The knot velocities are local (each from its two neighbours), which
+//! keeps the optimizer's subproblems as sparse as the waypoints' own couplings: a twice
+//! differentiable spline ties every knot velocity to every waypoint, and its subproblems took
+//! twice as long to solve.
 
 use crate::problem::Limits;
 
@@ -28,40 +33,19 @@ pub fn acceleration_ends(dt: f64) -> [SegmentForm; 2] {
     [[-a, a, -2.0 * b, -b], [a, -a, b, 2.0 * b]]
 }
 
-/// Continuity of acceleration at an inner knot `t`: `sum c_i v_i = 3 (q_{t+1} - q_{t-1}) / dt` with
-/// these coefficients on `(v_{t-1}, v_t, v_{t+1})`.
-pub const KNOT_CONTINUITY: [f64; 3] = [1.0, 4.0, 1.0];
-
-/// The right-hand side of [`KNOT_CONTINUITY`] at knot `t` of joint `j`.
-pub fn knot_continuity_rhs(x: &[f64], dof: usize, dt: f64, t: usize, j: usize) -> f64 {
-    3.0 * (x[(t + 1) * dof + j] - x[(t - 1) * dof + j]) / dt
+/// The velocity of knot `t` of joint `j` as a form in the waypoints (trajectory indices of an
+/// `n x dof` trajectory): the central difference at inner knots, at rest at both ends.
+pub fn knot_velocity(dof: usize, n: usize, dt: f64, t: usize, j: usize) -> Vec<(usize, f64)> {
+    if t == 0 || t + 1 >= n {
+        return Vec::new();
+    }
+    vec![((t + 1) * dof + j, 0.5 / dt), ((t - 1) * dof + j, -0.5 / dt)]
 }
 
-/// The knot velocities of the spline through `x` (`n x dof`, row-major), zero at both ends.
+/// The knot velocities of the spline through `x` (`n x dof`, row-major).
 pub fn knot_velocities(x: &[f64], dof: usize, dt: f64) -> Vec<f64> {
     let n = x.len() / dof;
-    let mut v = vec![0.0; x.len()];
-    // Thomas' algorithm on the inner knots, one joint at a time.
-    let mut diagonal = vec![0.0; n];
-    let [sub, main, sup] = KNOT_CONTINUITY;
-    for j in 0..dof {
-        for t in 1..n - 1 {
-            let rhs = knot_continuity_rhs(x, dof, dt, t, j);
-            if t == 1 {
-                diagonal[t] = main;
-                v[t * dof + j] = rhs;
-            } else {
-                let factor = sub / diagonal[t - 1];
-                diagonal[t] = main - factor * sup;
-                v[t * dof + j] = rhs - factor * v[(t - 1) * dof + j];
-            }
-        }
-        for t in (1..n - 1).rev() {
-            let next = if t + 2 < n { v[(t + 1) * dof + j] } else { 0.0 };
-            v[t * dof + j] = (v[t * dof + j] - sup * next) / diagonal[t];
-        }
-    }
-    v
+    (0..x.len()).map(|i| knot_velocity(dof, n, dt, i / dof, i % dof).iter().map(|&(k, c)| c * x[k]).sum()).collect()
 }
 
 /// Which limit a motion breaks first, and where.
@@ -151,22 +135,41 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 mod tests {
     use super::*;
 
-    /// The knot velocities satisfy the continuity of acceleration they are solved from.
+    /// The control points bound the segment they belong to, sampled densely, and the end
+    /// accelerations are its second derivative there.
     #[test]
-    fn knot_velocities_make_acceleration_continuous() {
+    fn control_points_bound_the_motion() {
         let (dof, dt) = (2, 0.1);
         let x: Vec<f64> = (0..12).map(|k| ((k * 7 % 5) as f64 * 0.3).sin()).collect();
         let v = knot_velocities(&x, dof, dt);
-        let n = x.len() / dof;
-        for t in 1..n - 1 {
+        let dot = |f: SegmentForm, s: [f64; 4]| f.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+        for k in 0..x.len() / dof - 1 {
             for j in 0..dof {
-                let seg = |k: usize| [x[k * dof + j], x[(k + 1) * dof + j], v[k * dof + j], v[(k + 1) * dof + j]];
-                let dot = |f: SegmentForm, s: [f64; 4]| f.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
-                let [_, end] = acceleration_ends(dt);
-                let [start, _] = acceleration_ends(dt);
-                assert!((dot(end, seg(t - 1)) - dot(start, seg(t))).abs() < 1e-9);
+                let seg = [x[k * dof + j], x[(k + 1) * dof + j], v[k * dof + j], v[(k + 1) * dof + j]];
+                // Hermite basis on tau in [0, 1].
+                let q = |s: f64| {
+                    let (h00, h10, h01, h11) = (2.0 * s.powi(3) - 3.0 * s * s + 1.0, s.powi(3) - 2.0 * s * s + s, -2.0 * s.powi(3) + 3.0 * s * s, s.powi(3) - s * s);
+                    h00 * seg[0] + h10 * dt * seg[2] + h01 * seg[1] + h11 * dt * seg[3]
+                };
+                let [p1, p2] = position_controls(dt).map(|f| dot(f, seg));
+                let mid = dot(velocity_control(dt), seg);
+                let (lo, hi) = (seg[0].min(seg[1]).min(p1).min(p2), seg[0].max(seg[1]).max(p1).max(p2));
+                let (vlo, vhi) = (seg[2].min(seg[3]).min(mid), seg[2].max(seg[3]).max(mid));
+                let e = 1e-6;
+                for i in 0..=100 {
+                    let s = i as f64 / 100.0;
+                    assert!(q(s) >= lo - 1e-12 && q(s) <= hi + 1e-12);
+                    let speed = (q((s + e).min(1.0)) - q((s - e).max(0.0))) / (((s + e).min(1.0) - (s - e).max(0.0)) * dt);
+                    assert!(speed >= vlo - 1e-4 && speed <= vhi + 1e-4, "{speed} outside [{vlo}, {vhi}]");
+                }
+                let [a0, a1] = acceleration_ends(dt).map(|f| dot(f, seg));
+                let second = |s: f64| (q(s + e) - 2.0 * q(s) + q(s - e)) / (e * e * dt * dt);
+                assert!((second(e) - a0).abs() < 1e-2 * (1.0 + a0.abs()) && (second(1.0 - e) - a1).abs() < 1e-2 * (1.0 + a1.abs()));
             }
         }
+        // Central differences inside, at rest at both ends.
+        assert_eq!(v[0], 0.0);
+        assert!((v[dof] - (x[2 * dof] - x[0]) / (2.0 * dt)).abs() < 1e-12);
     }
 
     #[test]

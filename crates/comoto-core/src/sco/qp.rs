@@ -124,14 +124,7 @@ pub(crate) struct Qp {
     settings: DefaultSettings<f64>,
     /// Free knots whose position limits are rows.
     guarded: Vec<bool>,
-    /// Knot velocity variables: one per free variable while limits need them, else none.
-    n_velocities: usize,
-    /// The knot velocities of the last solution.
-    velocities: Vec<f64>,
 }
-
-/// A linear form over the subproblem's columns; `None` stands for a fixed quantity.
-type Entries = [(Option<usize>, f64)];
 
 impl Qp {
     pub fn new(problem: &Problem, max_iter: u32) -> Self {
@@ -164,8 +157,6 @@ impl Qp {
             solver: None,
             settings,
             guarded: vec![false; n_free],
-            n_velocities: 0,
-            velocities: vec![0.0; n_free],
         }
     }
 
@@ -180,16 +171,23 @@ impl Qp {
         (t > 0 && t + 1 < self.n_timesteps).then(|| i - self.dof)
     }
 
-    /// Column of the knot velocity of trajectory index `i`, or `None` at the ends (at rest).
-    fn velocity_column(&self, i: usize) -> Option<usize> {
-        self.column(i).map(|c| c + self.n_free)
-    }
-
-    /// The three positions a knot's limits bound, as forms in its step and velocity: the
-    /// waypoint and the inner control points of the segments on either side.
+    /// The three positions a knot's limits bound, as multiples of its velocity times the time
+    /// step added to its position: the waypoint and the inner control points of the segments on
+    /// either side.
     fn knot_points(&self) -> [f64; 3] {
         let [after, before] = spline::position_controls(1.0);
         [0.0, before[3], after[2]]
+    }
+
+    /// A segment form of joint `j` between waypoints `k` and `k + 1` as a form in the waypoints
+    /// (trajectory indices), the knot velocities expanded.
+    fn waypoint_form(&self, form: spline::SegmentForm, dt: f64, k: usize, j: usize) -> Vec<(usize, f64)> {
+        let (a, b) = (k * self.dof + j, (k + 1) * self.dof + j);
+        let mut out = vec![(a, form[0]), (b, form[1])];
+        for (knot, coefficient) in [(k, form[2]), (k + 1, form[3])] {
+            out.extend(spline::knot_velocity(self.dof, self.n_timesteps, dt, knot, j).into_iter().map(|(i, c)| (i, coefficient * c)));
+        }
+        out
     }
 
     /// Minimizes `model` plus the proximal term of trust size `trust` over steps from `x` that
@@ -214,13 +212,11 @@ impl Qp {
                 Err(status) => return QpOutcome::Failed(status),
             };
             // An unguarded knot pushed past a limit is guarded and the step solved again.
-            if self.n_velocities == 0 {
-                let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
-                self.velocities.copy_from_slice(&spline::knot_velocities(&next, dof, dt)[dof..dof + self.n_free]);
-            }
+            let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
+            let next_velocities = spline::knot_velocities(&next, dof, dt);
             let mut overshoot = false;
             for i in 0..self.n_free {
-                if !self.guarded[i] && near(i % dof, x[dof + i] + step[dof + i], self.velocities[i], 0.0) {
+                if !self.guarded[i] && near(i % dof, next[dof + i], next_velocities[dof + i], 0.0) {
                     self.guarded[i] = true;
                     overshoot = true;
                 }
@@ -264,21 +260,20 @@ impl Qp {
                 let (n_free, dof) = (self.n_free, self.dof);
                 let mut step = vec![0.0; self.n_timesteps * dof];
                 step[dof..dof + n_free].copy_from_slice(&solver.solution.x[..n_free]);
-                if self.n_velocities > 0 {
-                    self.velocities.copy_from_slice(&solver.solution.x[n_free..2 * n_free]);
-                }
                 Ok(step)
             }
             status => Err(status),
         }
     }
 
-    /// Adds the rows `lower <= constant + entries . z <= upper`, leaving out an infinite side.
-    fn push_bounds(&mut self, row: &mut usize, entries: &Entries, constant: f64, lower: f64, upper: f64) {
+    /// Adds the rows `lower <= form . (x + delta) <= upper` for a form in the waypoints, leaving
+    /// out an infinite side.
+    fn push_bounds(&mut self, row: &mut usize, form: &[(usize, f64)], x: &[f64], lower: f64, upper: f64) {
+        let constant: f64 = form.iter().map(|&(i, c)| c * x[i]).sum();
         for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
             if bound.is_finite() {
-                for &(column, coefficient) in entries {
-                    if let Some(c) = column {
+                for &(i, coefficient) in form {
+                    if let Some(c) = self.column(i) {
                         self.a.push(*row, c, sign * coefficient);
                     }
                 }
@@ -288,23 +283,12 @@ impl Qp {
         }
     }
 
-    /// A segment form of joint `j` between waypoints `k` and `k + 1` over the subproblem's
-    /// columns, and its constant part at `x`.
-    fn segment(&self, form: spline::SegmentForm, x: &[f64], k: usize, j: usize) -> ([(Option<usize>, f64); 4], f64) {
-        let (a, b) = (k * self.dof + j, (k + 1) * self.dof + j);
-        let entries = [(self.column(a), form[0]), (self.column(b), form[1]), (self.velocity_column(a), form[2]), (self.velocity_column(b), form[3])];
-        (entries, form[0] * x[a] + form[1] * x[b])
-    }
-
     fn assemble(&mut self, problem: &Problem, model: &ConvexModel, x: &[f64], trust: f64) {
         let (dof, n, dt) = (self.dof, self.n_timesteps, problem.dt_s());
         let n_free = self.n_free;
         let n_hinges = model.hinges.len();
         let limits = problem.limits();
-        // Knot velocities enter only where limits bound the motion between waypoints.
-        let rates = limits.velocity.is_some() || limits.acceleration.is_some();
-        self.n_velocities = if rates || self.guarded.iter().any(|g| *g) { n_free } else { 0 };
-        let n_slack_start = n_free + self.n_velocities;
+        let n_slack_start = n_free;
         self.p.clear();
         self.a.clear();
         self.q.clear();
@@ -336,58 +320,30 @@ impl Qp {
             self.p.push(i, i, g.abs().max(floor) / trust);
         }
         self.q.extend_from_slice(&model.gradient[dof..dof + n_free]);
-        self.q.extend(std::iter::repeat_n(0.0, self.n_velocities));
         self.q.extend(model.hinges.iter().map(|h| h.weight));
         self.q.extend(model.norms.iter().map(|s| s.weight));
 
-        // The knot velocities make the spline through x + delta twice differentiable.
         let mut row = 0;
-        for t in (1..n - 1).filter(|_| self.n_velocities > 0) {
-            for j in 0..dof {
-                let i = t * dof + j;
-                let [before, at, after] = spline::KNOT_CONTINUITY;
-                let entries = [
-                    (self.velocity_column(i - dof), before),
-                    (self.velocity_column(i), at),
-                    (self.velocity_column(i + dof), after),
-                    (self.column(i + dof), -3.0 / dt),
-                    (self.column(i - dof), 3.0 / dt),
-                ];
-                for (column, coefficient) in entries {
-                    if let Some(c) = column {
-                        self.a.push(row, c, coefficient);
-                    }
-                }
-                self.b.push(spline::knot_continuity_rhs(x, dof, dt, t, j));
-                row += 1;
-            }
-        }
-        if row > 0 {
-            self.cones.push(SupportedConeT::ZeroConeT(row));
-        }
-        let first_inequality = row;
-
-        let points = self.knot_points();
-        for i in 0..n_free {
-            if !self.guarded[i] {
-                continue;
-            }
-            let (j, xi) = (i % dof, x[dof + i]);
-            for c in points {
-                let entries = [(Some(i), 1.0), (Some(n_free + i), c * dt)];
-                self.push_bounds(&mut row, &entries, xi, limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
+        let [after, before] = spline::position_controls(dt);
+        let guarded: Vec<usize> = (0..n_free).filter(|&i| self.guarded[i]).collect();
+        for i in guarded {
+            let (t, j) = (i / dof + 1, i % dof);
+            let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
+            for form in [vec![(t * dof + j, 1.0)], self.waypoint_form(before, dt, t - 1, j), self.waypoint_form(after, dt, t, j)] {
+                self.push_bounds(&mut row, &form, x, lower, upper);
             }
         }
         if let Some(v) = &limits.velocity {
-            for i in 0..n_free {
-                let bound = v[i % dof] * (1.0 - RATE_MARGIN);
-                self.push_bounds(&mut row, &[(Some(n_free + i), 1.0)], 0.0, -bound, bound);
+            for t in 1..n - 1 {
+                for (j, v_max) in v.iter().enumerate() {
+                    let bound = v_max * (1.0 - RATE_MARGIN);
+                    self.push_bounds(&mut row, &spline::knot_velocity(dof, n, dt, t, j), x, -bound, bound);
+                }
             }
             for k in 0..n - 1 {
                 for (j, v_max) in v.iter().enumerate() {
-                    let (entries, constant) = self.segment(spline::velocity_control(dt), x, k, j);
                     let bound = v_max * (1.0 - RATE_MARGIN);
-                    self.push_bounds(&mut row, &entries, constant, -bound, bound);
+                    self.push_bounds(&mut row, &self.waypoint_form(spline::velocity_control(dt), dt, k, j), x, -bound, bound);
                 }
             }
         }
@@ -395,9 +351,8 @@ impl Qp {
             for k in 0..n - 1 {
                 for (j, a_max) in a.iter().enumerate() {
                     for form in spline::acceleration_ends(dt) {
-                        let (entries, constant) = self.segment(form, x, k, j);
                         let bound = a_max * (1.0 - RATE_MARGIN);
-                        self.push_bounds(&mut row, &entries, constant, -bound, bound);
+                        self.push_bounds(&mut row, &self.waypoint_form(form, dt, k, j), x, -bound, bound);
                     }
                 }
             }
@@ -415,7 +370,7 @@ impl Qp {
             self.b.push(0.0);
             row += 2;
         }
-        self.cones.push(SupportedConeT::NonnegativeConeT(row - first_inequality));
+        self.cones.push(SupportedConeT::NonnegativeConeT(row));
         for (k, s) in model.norms.iter().enumerate() {
             self.a.push(row, n_slack_start + n_hinges + k, -1.0);
             self.b.push(0.0);
