@@ -116,7 +116,10 @@ def test_velocity_limits_hold_along_the_motion(person):
     # Joint a3 must travel 1.99 rad in 1.9 s: at 1 rad/s the goal cannot be reached, and that is a status.
     slow = comoto.Planner(robot, joint_limits=PAPER_LIMITS, velocity_limits=np.full(7, 1.0))
     result = slow.nominal(Q_START, Q_FAR)
-    assert not result.success and result.status == "LimitsInfeasible"
+    assert not result.success and result.status.startswith("LimitsInfeasible")
+    shortest = float(result.status.rsplit("takes ", 1)[1].split(" s")[0])
+    assert "in 1.900 s" in result.status and shortest > 1.99  # a3's 1.99 rad at 1 rad/s, and more from rest to rest
+    assert comoto.Planner(robot, joint_limits=PAPER_LIMITS, velocity_limits=np.full(7, 1.0), dt=0.1 * shortest / 1.89).nominal(Q_START, Q_FAR).success
 
 
 def test_two_threads_plan_at_once(paper_planner, person):

@@ -49,7 +49,8 @@ class PlanResult:
     """The motion: its first waypoint is the start, its last the goal."""
     status: str
     """``"Converged"``, ``"IterationLimit"``, ``"ConstraintsViolated"``, ``"QpFailed(...)"``,
-    ``"LimitsInfeasible"`` (no motion in the time given keeps the limits) or
+    ``"LimitsInfeasible(...)"`` (no motion in the time given keeps the limits; it says how long the
+    shortest takes) or
     ``"LimitsViolated(...)"`` (the result breaks a limit in force: where and by how much)."""
     success: bool
     iterations: int

@@ -175,8 +175,19 @@ fn velocity_and_acceleration_limits_hold_along_the_motion() {
     assert_eq!(&result.trajectory[39 * 7..], problem.goal());
 
     // Too far for the time given.
-    let short = Problem::new(robot.clone(), 5, 0.1, problem.start().to_vec(), problem.goal().to_vec(), limits).unwrap();
+    let short = Problem::new(robot.clone(), 5, 0.1, problem.start().to_vec(), problem.goal().to_vec(), limits.clone()).unwrap();
     let mut short = short;
     short.add_cost(1.0, Box::new(JointVelocity)).unwrap();
-    assert_eq!(solve(&short, None, &ScoSettings::default()).unwrap().status, ScoStatus::LimitsInfeasible);
+    let status = solve(&short, None, &ScoSettings::default()).unwrap().status;
+    let ScoStatus::LimitsInfeasible(reason) = status else { panic!("{status:?}") };
+    // a1 covers 5 rad at 1.4834 rad/s: 3.37 s at the very least, more from rest to rest.
+    let shortest: f64 = reason.rsplit("takes ").next().unwrap().trim_end_matches(" s").parse().unwrap();
+    assert!(reason.contains("in 0.400 s") && shortest > 5.0 / 1.4834, "{reason}");
+    let enough = Problem::new(robot.clone(), 5, 1.001 * shortest / 4.0, problem.start().to_vec(), problem.goal().to_vec(), limits.clone()).unwrap();
+    let too_little = Problem::new(robot.clone(), 5, 0.995 * shortest / 4.0, problem.start().to_vec(), problem.goal().to_vec(), limits).unwrap();
+    for (p, ok) in [(enough, true), (too_little, false)] {
+        let mut p = p;
+        p.add_cost(1.0, Box::new(JointVelocity)).unwrap();
+        assert_eq!(solve(&p, None, &ScoSettings::default()).unwrap().status.is_success(), ok);
+    }
 }

@@ -108,9 +108,9 @@ pub enum ScoStatus {
     ConstraintsViolated,
     /// Clarabel could not solve a subproblem; the best trajectory so far is returned.
     QpFailed(String),
-    /// No motion from the start to the goal in the time given keeps the limits; the initial
-    /// trajectory is returned.
-    LimitsInfeasible,
+    /// No motion from the start to the goal in the time given keeps the limits (and how long the
+    /// shortest that does takes); the initial trajectory is returned.
+    LimitsInfeasible(String),
     /// The result breaks a limit in force (which, where and by how much).
     LimitsViolated(String),
 }
@@ -163,6 +163,36 @@ fn merit_parts(problem: &Problem, state: &TrajectoryState) -> (f64, f64) {
     (costs, violation)
 }
 
+/// Whether some motion of `problem`'s waypoints `dt_s` apart keeps its limits.
+fn limits_feasible(problem: &Problem, dt_s: f64, qp_max_iter: u32) -> bool {
+    let (robot, n) = (problem.robot().clone(), problem.n_timesteps());
+    let Ok(timed) = Problem::new(robot, n, dt_s, problem.start().to_vec(), problem.goal().to_vec(), problem.limits().clone()) else {
+        return false;
+    };
+    let mut qp = Qp::new(&timed, qp_max_iter);
+    qp.guard_all();
+    let model = ConvexModel::new(timed.robot().dof(), n);
+    matches!(qp.solve(&timed, &model, &timed.straight_line(), 1.0), QpOutcome::Step(_))
+}
+
+/// The shortest duration (s) of a motion of `problem`'s waypoints that keeps its limits, to 0.1 %,
+/// by bisection on the time between waypoints; `None` if no duration up to 1000 times the
+/// problem's will do (position limits that cannot hold, say).
+fn shortest_duration(problem: &Problem, qp_max_iter: u32) -> Option<f64> {
+    let mut lower = problem.dt_s();
+    let mut upper = (0..10).map(|k| lower * 2f64.powi(k + 1)).find(|&dt| limits_feasible(problem, dt, qp_max_iter))?;
+    lower = lower.max(upper / 2.0);
+    while upper - lower > 1e-3 * upper {
+        let middle = 0.5 * (lower + upper);
+        if limits_feasible(problem, middle, qp_max_iter) {
+            upper = middle;
+        } else {
+            lower = middle;
+        }
+    }
+    Some(upper * (problem.n_timesteps() - 1) as f64)
+}
+
 /// The result of a solve that never started.
 fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut TrajectoryState, started: Instant) -> ScoResult {
     state.update(problem.robot(), problem.points(), &x);
@@ -194,7 +224,14 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         projection.guard_all();
         match projection.solve(problem, &model, &x, 1.0) {
             QpOutcome::Step(step) => x.iter_mut().zip(&step).for_each(|(a, d)| *a += d),
-            QpOutcome::Failed(_) => return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible, &mut state, started)),
+            QpOutcome::Failed(_) => {
+                let duration = (n - 1) as f64 * problem.dt_s();
+                let reason = match shortest_duration(problem, settings.qp_max_iter) {
+                    Some(shortest) => format!("no motion within the limits reaches the goal in {duration:.3} s; the shortest takes {shortest:.3} s"),
+                    None => "no motion within the limits reaches the goal, however long it takes".to_string(),
+                };
+                return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));
+            }
         }
     }
     state.update(problem.robot(), problem.points(), &x);
