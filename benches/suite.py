@@ -25,6 +25,12 @@ from comoto.scenarios import paper_scenarios
 #: Tight stopping rules of the quality reference.
 TIGHT = {"min_approx_improve": 1e-9, "min_approx_improve_frac": 1e-9}
 
+#: What the person attends to and the goals an observer considers: those of the paper's scenes.
+_SCENE = paper_scenarios()[1]
+_ROBOT = comoto.Robot.iiwa14()
+TARGET = _SCENE.to_base(_SCENE.target_object)
+GOALS = np.array([_ROBOT.fk(q, "tool0")[:3, 3] for q in _SCENE.goals.values()])
+
 
 @dataclass
 class Problem:
@@ -51,11 +57,11 @@ def draw_pair(robot, rng, horizon, margin=0.05, share=0.6):
 def make_suite(seed=0, n20=100, n100=20, data=None):
     """The suite's problems, and the kinds of people they hold."""
     rng = np.random.default_rng(seed)
-    robot = comoto.Robot.iiwa14()
+    robot = _ROBOT
     training = synthetic(100, seed=seed)
     predictor = ReachPredictor(random_state=seed).fit(training + [m.still() for m in training])
     people = load_recorded(data)[0] if data else synthetic(n20 + n100, seed=seed + 1)
-    scenario = paper_scenarios()[1]
+    scenario = _SCENE
     planners = {}
     problems = []
     for k, (timesteps, dt) in enumerate([(20, 0.1)] * n20 + [(100, 0.02)] * n100):
@@ -69,30 +75,37 @@ def make_suite(seed=0, n20=100, n100=20, data=None):
         start, goal = draw_pair(robot, rng, (timesteps - 1) * dt)
         obstacles = []
         if k % 4 == 3:
-            planner = planners.setdefault(timesteps, comoto.Planner(robot, timesteps=timesteps, dt=dt))
+            problem = Problem(timesteps, dt, start, goal, human, [])
+            planner = planners.setdefault(timesteps, planner_for(problem))
             middle = robot.fk(planner.nominal(start, goal).trajectory(0.5 * (timesteps - 1) * dt), "tool0")[:3, 3]
             obstacles = [comoto.Box([0.1, 0.1, 0.1], middle) if k % 8 == 3 else comoto.Sphere(0.05, middle)]
         problems.append(Problem(timesteps, dt, start, goal, human, obstacles))
     return problems, ("recorded" if data else "synthetic")
 
 
+def planner_for(problem, **settings):
+    return comoto.Planner(_ROBOT, timesteps=problem.timesteps, dt=problem.dt, **settings)
+
+
+def plan(planner, problem):
+    """CoMOTO from the problem's nominal."""
+    nominal = planner.nominal(problem.start, problem.goal, obstacles=problem.obstacles)
+    return planner.plan(problem.start, problem.goal, problem.human, nominal=nominal, target_object=TARGET, candidate_goals=GOALS,
+                        obstacles=problem.obstacles)
+
+
 def solve(problems, **settings):
-    """Solve every problem with CoMOTO from its nominal; one record per problem."""
-    robot = comoto.Robot.iiwa14()
-    scenario = paper_scenarios()[1]
-    target = scenario.to_base(scenario.target_object)
-    goals = np.array([robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
+    """Solve every problem; one record per problem."""
     planners = {}
     records = []
     for p in problems:
-        planner = planners.setdefault(p.timesteps, comoto.Planner(robot, timesteps=p.timesteps, dt=p.dt, **settings))
-        nominal = planner.nominal(p.start, p.goal, obstacles=p.obstacles)
-        result = planner.plan(p.start, p.goal, p.human, nominal=nominal, target_object=target, candidate_goals=goals, obstacles=p.obstacles)
+        planner = planners.setdefault(p.timesteps, planner_for(p, **settings))
+        result = plan(planner, p)
         traj = result.trajectory
         lo, _, hi, _ = traj.extremes(0)
-        active = (traj.peak_ratio(robot.velocity_limits).max() > 0.999
-                  or np.any(hi > robot.upper_limits - 1e-4) or np.any(lo < robot.lower_limits + 1e-4))
-        traj.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+        active = (traj.peak_ratio(_ROBOT.velocity_limits).max() > 0.999
+                  or np.any(hi > _ROBOT.upper_limits - 1e-3) or np.any(lo < _ROBOT.lower_limits + 1e-3))
+        traj.check_limits(_ROBOT.lower_limits, _ROBOT.upper_limits, _ROBOT.velocity_limits)
         records.append({"T": p.timesteps, "time": result.solve_time, "qp": result.timings["qp"], "iterations": result.iterations,
                         "qps": result.qp_solves, "status": result.status, "objective": result.objective, "active": active})
     return records

@@ -1,0 +1,49 @@
+"""The planner on a few problems of the benchmark suite (``benches/suite.py``): limits held along
+the motion, the goal exact, the objective near a tight-tolerance solve, and the same answer every
+time and from two threads at once."""
+
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
+import suite  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def problems():
+    return suite.make_suite(seed=3, n20=6, n100=1)[0]
+
+
+def test_suite_problems_keep_the_limits_and_reach_the_goal_near_the_reference(problems):
+    # solve() checks every trajectory against the limits along the motion (Trajectory.check_limits).
+    records, reference = suite.solve(problems), suite.solve(problems, **suite.TIGHT)
+    for r, ref in zip(records, reference):
+        assert r["status"] == "Converged", r
+        assert r["objective"] <= ref["objective"] * 1.02 + 1e-9
+    assert any(r["active"] for r in records)  # limits matter on some of them
+    planner = suite.planner_for(problems[0])
+    result = suite.plan(planner, problems[0])
+    np.testing.assert_array_equal(result.trajectory.positions[-1], problems[0].goal)
+
+
+def test_the_same_problem_gives_the_same_answer_twice_and_from_two_threads(problems):
+    problem = problems[1]
+    planner = suite.planner_for(problem)
+    expected = suite.plan(planner, problem).trajectory.positions
+    np.testing.assert_array_equal(suite.plan(planner, problem).trajectory.positions, expected)
+    results = [None, None]
+
+    def run(i):
+        results[i] = suite.plan(planner, problem).trajectory.positions
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    for r in results:
+        np.testing.assert_array_equal(r, expected)
