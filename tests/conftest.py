@@ -1,5 +1,6 @@
 """Shared fixtures: the reference robot descriptions beside the repository, when present."""
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -73,3 +74,18 @@ def recorded_dir():
     if not (DATA / "trajectories").is_dir():
         pytest.skip(f"recorded motion data not found at {DATA}")
     return DATA / "trajectories"
+
+
+def in_threads(f, n=2):
+    """The results of ``f()`` called from ``n`` threads at once."""
+    results = [None] * n
+
+    def run(i):
+        results[i] = f()
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(n)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    return results

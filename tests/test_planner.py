@@ -1,14 +1,13 @@
 """The CoMOTO planner: each cost against a numpy implementation of its formula, the paper's setup
 end to end, bad input, and planning from two threads at once."""
 
-import threading
 
 import numpy as np
 import pytest
 
 import comoto
 import numpy_reference as ref
-from conftest import PAPER_LIMITS, Q_FAR, Q_NEAR, Q_START, reaching_person
+from conftest import PAPER_LIMITS, Q_FAR, Q_NEAR, Q_START, in_threads, reaching_person
 
 BODY = [("link_1", 0.1575), ("link_2", 0.0), ("link_3", 0.2045), ("link_4", 0.0), ("link_5", 0.1845), ("link_6", 0.0), ("link_7", 0.081)]
 TARGET = np.array([0.5, 0.2, 0.08])
@@ -123,18 +122,11 @@ def test_velocity_limits_hold_along_the_motion(person):
 
 
 def test_two_threads_plan_at_once(paper_planner, person):
-    expected = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory.positions
-    results = [None, None]
+    def plan():
+        return paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory.positions
 
-    def run(i):
-        results[i] = paper_planner.plan(Q_START, Q_FAR, person, target_object=TARGET, candidate_goals=GOALS).trajectory.positions
-
-    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(timeout=60)
-    for r in results:
+    expected = plan()
+    for r in in_threads(plan):
         np.testing.assert_array_equal(r, expected)
 
 

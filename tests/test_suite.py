@@ -3,7 +3,6 @@ the motion, the goal exact, the objective near a tight-tolerance solve, and the 
 time and from two threads at once."""
 
 import sys
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 import suite  # noqa: E402
+from conftest import in_threads  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -31,19 +31,12 @@ def test_suite_problems_keep_the_limits_and_reach_the_goal_near_the_reference(pr
 
 
 def test_the_same_problem_gives_the_same_answer_twice_and_from_two_threads(problems):
-    problem = problems[1]
-    planner = suite.planner_for(problem)
-    expected = suite.plan(planner, problem).trajectory.positions
-    np.testing.assert_array_equal(suite.plan(planner, problem).trajectory.positions, expected)
-    results = [None, None]
+    planner = suite.planner_for(problems[1])
 
-    def run(i):
-        results[i] = suite.plan(planner, problem).trajectory.positions
+    def plan():
+        return suite.plan(planner, problems[1]).trajectory.positions
 
-    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(timeout=60)
-    for r in results:
+    expected = plan()
+    np.testing.assert_array_equal(plan(), expected)
+    for r in in_threads(plan):
         np.testing.assert_array_equal(r, expected)
