@@ -1,0 +1,100 @@
+//! The CoMOTO solve over a seeded problem suite with the iiwa's real limits in force (the URDF's
+//! position and velocity limits): 100 problems at T = 20 (dt = 0.1 s) and 20 at T = 100
+//! (dt = 0.02 s). Each draws a start and a goal within the position limits that the velocity
+//! limits allow within the horizon (no joint needs more than 60 % of it at its speed limit), and a
+//! person reaching across the robot's path, shifted by up to 15 cm. Prints the median, p95 and max
+//! solve time (the median of 3 runs of each problem), iterations, subproblems, the share of time
+//! in Clarabel and of problems converged. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <=
+//! 15 ms; at T = 100: median <= 20 ms. The Python runner `benches/suite.py` adds predicted people,
+//! obstacles and a tight-tolerance quality reference.
+//! Run: `cargo bench --bench suite`.
+
+#[path = "../crates/comoto-core/tests/common/mod.rs"]
+mod common;
+
+use std::sync::Arc;
+
+use common::{Rng, reaching_person};
+use comoto_core::{HumanPrediction, Limits, Planner, PlannerSettings, Robot, Scene, Weights};
+use nalgebra::Vector3;
+
+struct Problem {
+    start: Vec<f64>,
+    goal: Vec<f64>,
+    scene: Scene,
+}
+
+/// `reaching_person` moved by `offset`.
+fn shifted_person(n: usize, offset: Vector3<f64>) -> HumanPrediction {
+    let person = reaching_person(n);
+    let joints = person.n_joints();
+    let means = (0..n * joints).map(|k| person.mean(k / joints, k % joints) + offset).collect();
+    let covariances = (0..n * joints).map(|k| *person.covariance(k / joints, k % joints)).collect();
+    HumanPrediction::new(n, person.joint_names().to_vec(), means, covariances).unwrap()
+}
+
+fn suite(planner: &Planner, count: usize, seed: u64) -> Vec<Problem> {
+    let robot = planner.robot();
+    let limits = Limits::of(robot);
+    let velocity = limits.velocity.clone().unwrap();
+    let n = planner.settings().n_timesteps;
+    let horizon = (n - 1) as f64 * planner.settings().dt_s;
+    let mut rng = Rng::new(seed);
+    let mut problems = Vec::new();
+    while problems.len() < count {
+        let draw = |rng: &mut Rng| -> Vec<f64> {
+            (0..robot.dof()).map(|j| {
+                let margin = 0.05 * (limits.upper[j] - limits.lower[j]);
+                rng.range(limits.lower[j] + margin, limits.upper[j] - margin)
+            }).collect()
+        };
+        let (start, goal) = (draw(&mut rng), draw(&mut rng));
+        if (0..robot.dof()).any(|j| (goal[j] - start[j]).abs() > 0.6 * horizon * velocity[j]) {
+            continue;
+        }
+        let offset = Vector3::new(rng.range(-0.15, 0.15), rng.range(-0.15, 0.15), rng.range(-0.15, 0.15));
+        let nominal = planner.nominal(start.clone(), goal.clone(), &[]).unwrap();
+        let scene = Scene {
+            human: Arc::new(shifted_person(n, offset)),
+            target_object: Vector3::new(0.5, 0.2, 0.08),
+            candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
+            nominal: nominal.trajectory,
+        };
+        problems.push(Problem { start, goal, scene });
+    }
+    problems
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((p / 100.0) * (sorted.len() - 1) as f64).round() as usize]
+}
+
+fn main() {
+    let robot = Arc::new(Robot::iiwa14());
+    for (n, dt, count) in [(20, 0.1, 100), (100, 0.02, 20)] {
+        let planner = Planner::new(robot.clone(), PlannerSettings { n_timesteps: n, dt_s: dt, ..Default::default() }).unwrap();
+        let problems = suite(&planner, count, 7);
+        let (mut times, mut iterations, mut qps, mut qp_s, mut total_s, mut converged) = (Vec::new(), Vec::new(), Vec::new(), 0.0, 0.0, 0);
+        for p in &problems {
+            let runs: Vec<_> = (0..3).map(|_| planner.plan(p.start.clone(), p.goal.clone(), &p.scene, &Weights::default(), &[]).unwrap()).collect();
+            let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s).collect();
+            run_times.sort_by(f64::total_cmp);
+            let r = &runs[0];
+            times.push(run_times[1] * 1e3);
+            iterations.push(r.iterations as f64);
+            qps.push(r.qp_solves as f64);
+            qp_s += r.timings.qp_s;
+            total_s += r.timings.total_s;
+            converged += r.status.is_success() as usize;
+        }
+        for v in [&mut times, &mut iterations, &mut qps] {
+            v.sort_by(f64::total_cmp);
+        }
+        println!(
+            "T = {n:>3}, {count} problems: solve median {:.2} ms, p95 {:.2} ms, max {:.2} ms; iterations {:.0}, subproblems {:.0} (medians); \
+             Clarabel {:.0} % of the time; {:.0} % converged",
+            percentile(&times, 50.0), percentile(&times, 95.0), times[times.len() - 1], percentile(&iterations, 50.0), percentile(&qps, 50.0),
+            100.0 * qp_s / total_s, 100.0 * converged as f64 / count as f64
+        );
+    }
+}
