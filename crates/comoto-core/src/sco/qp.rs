@@ -27,9 +27,11 @@ use crate::costs::{BANDWIDTH, ConvexModel};
 use crate::problem::Problem;
 use crate::spline;
 
-/// A variable's joint limits become rows of the subproblem once it is within this many trust
-/// sizes of one.
-const GUARD: f64 = 2.0;
+/// A knot's position limits become rows of the subproblem once it is within this many trust sizes
+/// of one. Guarding late and re-solving when a step overshoots is cheaper on the suite
+/// (`cargo bench --bench suite`) than carrying the rows early: 0.5 against 2 took the T = 20
+/// median from 8.4 to 6.2 ms.
+const GUARD: f64 = 0.5;
 
 /// A sparsity pattern in CSC form and where each assembled entry goes in it (duplicates add up).
 struct Pattern {
@@ -106,8 +108,8 @@ pub(crate) enum QpOutcome {
 
 /// Limit rows keep this far inside position limits (rad or m) and this fraction inside rate
 /// limits, so that Clarabel's tolerance cannot take a solution past them.
-const POSITION_MARGIN: f64 = 1e-6;
-const RATE_MARGIN: f64 = 1e-6;
+const POSITION_MARGIN: f64 = 1e-5;
+const RATE_MARGIN: f64 = 1e-5;
 
 /// The reusable subproblem of a [`Problem`].
 pub(crate) struct Qp {
@@ -135,9 +137,12 @@ impl Qp {
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
             .max_iter(max_iter)
-            .tol_gap_abs(1e-7)
-            .tol_gap_rel(1e-7)
-            .tol_feas(1e-7)
+            // 1e-6 rather than 1e-7 saves a few interior-point iterations on every subproblem
+            // with active limits (the suite's T = 20 median 15 -> 11 ms); the limit margins above
+            // are ten times the tolerance.
+            .tol_gap_abs(1e-6)
+            .tol_gap_rel(1e-6)
+            .tol_feas(1e-6)
             // Refinement, on by default, about doubles the cost of an interior-point iteration
             // here and changes no step beyond the tolerances.
             .iterative_refinement_enable(false)
