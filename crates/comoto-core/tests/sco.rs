@@ -51,8 +51,11 @@ fn smoothness_alone_gives_the_straight_line() {
     let initial: Vec<f64> = line.iter().enumerate().map(|(i, v)| v + 0.2 * ((i as f64) * 0.7).sin()).collect();
     let result = solve(&problem, Some(&initial), &precise()).unwrap();
     assert_eq!(result.status, ScoStatus::Converged);
+    assert!(result.objective < 1e-8, "{}", result.objective);
+    // Squared accelerations curve weakly along the line's slowest modes: the subproblems' 1e-6
+    // tolerance leaves the waypoints up to about 1e-5 rad off it.
     for (a, b) in result.trajectory.iter().zip(&line) {
-        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        assert!((a - b).abs() < 5e-5, "{a} vs {b}");
     }
 }
 
@@ -190,4 +193,33 @@ fn velocity_and_acceleration_limits_hold_along_the_motion() {
         p.add_cost(1.0, Box::new(JointVelocity)).unwrap();
         assert_eq!(solve(&p, None, &ScoSettings::default()).unwrap().status.is_success(), ok);
     }
+}
+
+/// The squared velocity cost, undefined (NaN) wherever joint 0 goes above `ceiling`.
+struct UndefinedAbove(f64);
+
+impl Cost for UndefinedAbove {
+    fn name(&self) -> &'static str {
+        "undefined_above"
+    }
+
+    fn value(&self, state: &TrajectoryState) -> f64 {
+        if (0..state.n_timesteps()).any(|t| state.q(t)[0] > self.0) { f64::NAN } else { 0.0 }
+    }
+
+    fn convexify(&self, _state: &TrajectoryState, _weight: f64, _model: &mut ConvexModel) {}
+}
+
+#[test]
+fn a_step_to_an_undefined_merit_is_rejected() {
+    let robot = iiwa();
+    let limits = Limits::positions_of(&robot);
+    let mut problem = Problem::new(robot.clone(), 10, 0.1, vec![0.0; 7], vec![0.0; 7], limits).unwrap();
+    // The pull wants joint 0 at 1.0; the merit is undefined above 0.3, so no accepted step goes there.
+    problem.add_cost(1.0, Box::new(Pull(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))).unwrap();
+    problem.add_cost(1.0, Box::new(UndefinedAbove(0.3))).unwrap();
+    let result = solve(&problem, None, &ScoSettings::default()).unwrap();
+    assert!(result.objective.is_finite(), "{result:?}");
+    assert!((0..10).all(|t| result.trajectory[t * 7] <= 0.3));
+    assert!(result.trajectory[5 * 7] > 0.05, "it still moved towards the pull");
 }

@@ -281,7 +281,9 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                 let (next_costs, next_violation) = merit_parts(problem, &candidate);
                 timings.evaluate_s += clock.elapsed().as_secs_f64();
                 let exact_improve = merit - (next_costs + mu * next_violation);
-                if exact_improve < 0.0 || exact_improve / model_improve < settings.improve_ratio_threshold {
+                // Written so that a NaN merit (a cost undefined at the candidate) rejects the step.
+                let good = exact_improve >= 0.0 && exact_improve / model_improve >= settings.improve_ratio_threshold;
+                if !good {
                     trust *= settings.trust_shrink_ratio;
                     if trust < settings.min_trust_box_size {
                         converged = true;
