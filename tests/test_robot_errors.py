@@ -125,3 +125,18 @@ def test_error_hierarchy():
     assert issubclass(comoto.URDFError, comoto.ComotoError) and issubclass(comoto.URDFError, ValueError)
     assert issubclass(comoto.MeshError, comoto.URDFError)
     assert issubclass(comoto.UnknownLinkError, LookupError)
+
+
+def test_the_extension_refuses_bad_shapes_instead_of_panicking():
+    """Calls that skip the Python layer's checks still end in a comoto error, never a panic."""
+    from comoto import _core
+
+    with pytest.raises(comoto.InputError, match=r"points: expected an \(n, 3\) array"):
+        _core.Obstacle.convex_hull(np.zeros((4, 2)), np.eye(4))
+    planner = comoto.Planner(comoto.Robot.iiwa14())
+    person = comoto.HumanPrediction(np.arange(20) * 0.1, np.zeros((20, 11, 3)) + [1.0, 1.0, 1.0], np.tile(np.eye(3) * 1e-2, (20, 11, 1, 1)))
+    nominal = np.zeros((20, 7))
+    with pytest.raises(comoto.InputError, match=r"trajectory: expected shape \(20, 7\)"):
+        planner._core.evaluate(np.zeros((0, 7)), person._core, nominal, (0.0, 0.0, 0.0), np.zeros((0, 3)), {}, [])
+    with pytest.raises(comoto.InputError, match="candidate_goals"):
+        planner._core.evaluate(nominal, person._core, nominal, (0.0, 0.0, 0.0), np.zeros((2, 2)), {}, [])

@@ -44,6 +44,15 @@ pub fn isometry(pose: PyReadonlyArray2<'_, f64>) -> Result<Isometry3<f64>, Error
     Ok(Isometry3::from_parts(Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]), rotation))
 }
 
+/// The rows of an (n, 3) array; any other width is an `InvalidArgument` naming `argument`.
+pub fn rows3(a: PyReadonlyArray2<'_, f64>, argument: &str) -> Result<Vec<[f64; 3]>, Error> {
+    let a = a.as_array();
+    if a.ncols() != 3 {
+        return Err(Error::InvalidArgument { argument: argument.into(), message: format!("expected an (n, 3) array, got shape {:?}", a.shape()) });
+    }
+    Ok(a.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
 /// An isometry as a 4x4 numpy array.
 pub fn matrix<'py>(py: Python<'py>, iso: &Isometry3<f64>) -> Bound<'py, PyArray2<f64>> {
     let m = iso.to_homogeneous();

@@ -5,7 +5,7 @@ use nalgebra::{Point3, Vector3};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{isometry, py_err};
+use crate::convert::{isometry, py_err, rows3};
 
 /// A convex obstacle posed in the robot's base frame (built by `comoto.geometry`).
 #[pyclass(frozen, name = "Obstacle", module = "comoto._core")]
@@ -46,8 +46,7 @@ impl PyObstacle {
     /// The convex hull of an (n, 3) array of points.
     #[staticmethod]
     fn convex_hull(points: PyReadonlyArray2<'_, f64>, pose: PyReadonlyArray2<'_, f64>) -> PyResult<Self> {
-        let p = points.as_array();
-        let points = (0..p.nrows()).map(|i| Point3::new(p[[i, 0]], p[[i, 1]], p[[i, 2]])).collect();
+        let points = rows3(points, "points").map_err(py_err)?.into_iter().map(Point3::from).collect();
         make(Shape::ConvexHull { points }, pose)
     }
 

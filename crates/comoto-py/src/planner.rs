@@ -12,7 +12,7 @@ use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn}
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::py_err;
+use crate::convert::{py_err, rows3};
 use crate::geometry::{PyObstacle, vector};
 use crate::robot::PyRobot;
 
@@ -40,9 +40,8 @@ impl PyHumanPrediction {
     }
 }
 
-fn points3(a: PyReadonlyArray2<'_, f64>) -> Vec<Vector3<f64>> {
-    let a = a.as_array();
-    (0..a.nrows()).map(|i| Vector3::new(a[[i, 0]], a[[i, 1]], a[[i, 2]])).collect()
+fn points3(a: PyReadonlyArray2<'_, f64>, argument: &str) -> PyResult<Vec<Vector3<f64>>> {
+    Ok(rows3(a, argument).map_err(py_err)?.into_iter().map(Vector3::from).collect())
 }
 
 fn obstacles(list: Vec<PyRef<'_, PyObstacle>>) -> Vec<Obstacle> {
@@ -109,7 +108,7 @@ impl SceneArgs {
         let scene = Scene {
             human: human.inner.clone(),
             target_object: Vector3::from(target_object),
-            candidate_goals: points3(candidate_goals),
+            candidate_goals: points3(candidate_goals, "candidate_goals")?,
             nominal: nominal.as_array().iter().copied().collect(),
         };
         Ok(Self { scene, weights: weights(&weights_)?, obstacles: obstacles(obstacles_) })
@@ -212,9 +211,13 @@ impl PyPlanner {
         goal: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<HashMap<&'static str, f64>> {
         let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
+        let (dof, n) = (self.inner.robot().dof(), self.inner.settings().n_timesteps);
+        let shape = trajectory.as_array().shape().to_vec();
+        if shape != [n, dof] {
+            let message = format!("expected shape ({n}, {dof}), got {shape:?}");
+            return Err(py_err(Error::InvalidArgument { argument: "trajectory".into(), message }));
+        }
         let x: Vec<f64> = trajectory.as_array().iter().copied().collect();
-        let dof = self.inner.robot().dof();
-        let n = x.len() / dof.max(1);
         let start = x[..dof].to_vec();
         let goal = goal.map_or_else(|| x[(n - 1) * dof..].to_vec(), vector);
         let problem = self.inner.comoto_problem(start, goal, &args.scene, &args.weights, &args.obstacles).map_err(py_err)?;
