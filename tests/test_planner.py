@@ -150,7 +150,11 @@ def covariances_with(value, index=(3, 2)):
         (lambda: comoto.Weights(nominal=-1.0), comoto.InputError, "weights.nominal"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), dt=0.0), comoto.InputError, "dt: must be finite and positive"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), dt=-0.1), comoto.InputError, "dt: must be finite and positive"),
-        (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=2), comoto.InputError, "timesteps: must be at least 3"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=2), comoto.InputError, "timesteps: must be between 3 and 100000"),
+        # Too many to allocate, negative, or past what the extension converts: errors, not an abort.
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=10**9), comoto.InputError, "timesteps: must be between 3 and 100000"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=-5), comoto.InputError, "timesteps: expected a non-negative integer"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=2**64), comoto.InputError, "timesteps: expected a non-negative integer"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), legibility="fast"), comoto.InputError, "legibility: expected 'dragan' or 'comoto_code'"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(Q_START, Q_FAR), comoto.InputError, r"start: joint 3 \('joint_a4'\) = -2.54033 is outside the limits"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(7), np.full(7, 2.5)), comoto.InputError, "goal: joint 1"),

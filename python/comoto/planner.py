@@ -108,8 +108,10 @@ class Planner:
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
                  acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm",
                  max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None):
-        if not isinstance(timesteps, (int, np.integer)) or isinstance(timesteps, bool):
-            raise InputError(f"timesteps: expected an integer, got {timesteps!r}")
+        for name, value in (("timesteps", timesteps), ("collision_substeps", collision_substeps)):
+            # The core checks the range; this keeps a negative or huge value from the conversion's OverflowError.
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 0 <= value < 2**32:
+                raise InputError(f"{name}: expected a non-negative integer below 2**32, got {value!r}")
         if joint_limits is None:
             lower, upper = robot.lower_limits, robot.upper_limits
         else:

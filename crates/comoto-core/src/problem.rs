@@ -38,6 +38,10 @@ impl Limits {
     }
 }
 
+/// The most waypoints a problem may have: beyond, its subproblems would not fit in memory, and an
+/// allocation that fails aborts the process.
+pub const MAX_TIMESTEPS: usize = 100_000;
+
 /// A term with its weight.
 pub struct WeightedCost {
     /// The weight (positive).
@@ -74,8 +78,8 @@ impl Problem {
     /// Checks the time grid (`n_timesteps >= 3`, `dt_s > 0`) and the limits, which a planner fixes
     /// before it knows any start or goal.
     pub fn check_setup(robot: &Robot, n_timesteps: usize, dt_s: f64, limits: &Limits) -> Result<()> {
-        if n_timesteps < 3 {
-            return Err(Error::argument("timesteps", format!("must be at least 3, got {n_timesteps}")));
+        if !(3..=MAX_TIMESTEPS).contains(&n_timesteps) {
+            return Err(Error::argument("timesteps", format!("must be between 3 and {MAX_TIMESTEPS}, got {n_timesteps}")));
         }
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(Error::argument("dt", format!("must be finite and positive, got {dt_s}")));
