@@ -204,6 +204,12 @@ fn actuated_joint(joint: &urdf_rs::Joint, link: usize) -> Result<Joint> {
     let axis = vector(&joint.axis.xyz.0, || format!("{element} axis"))?;
     let axis = Unit::try_new(axis, 1e-9).ok_or_else(|| Error::urdf(&element, "axis is zero"))?;
     let limit = &joint.limit;
+    // The URDF format requires <limit> on revolute and prismatic joints; urdf-rs reads a missing
+    // one as all zeros, which would silently lock the joint.
+    let unset = limit.lower == 0.0 && limit.upper == 0.0 && limit.velocity == 0.0 && limit.effort == 0.0;
+    if kind != JointKind::Continuous && unset {
+        return Err(Error::urdf(element, "has no <limit> (revolute and prismatic joints need one)"));
+    }
     let (lower, upper) = if kind == JointKind::Continuous { (f64::NEG_INFINITY, f64::INFINITY) } else { (limit.lower, limit.upper) };
     if kind != JointKind::Continuous && !(lower.is_finite() && upper.is_finite() && lower <= upper) {
         return Err(Error::urdf(element, format!("limits must be finite with lower <= upper, got [{lower}, {upper}]")));
