@@ -114,3 +114,30 @@ def test_bad_input(fitted):
         fitted.predict(np.ones((100, 12)), dt=0.015)
     with pytest.raises(comoto.InputError, match="mode"):
         ReachPredictor(mode="magic").fit(synthetic(1))
+
+
+def test_evaluation_scores_only_what_follows_the_observation():
+    """A predictor exact at the last observed frame and 10 cm off after it: 10 cm of error and no
+    coverage; scoring its first sample too would give 9.5 cm and 5 %."""
+    from comoto.human import evaluate_predictor, synthetic
+
+    class Offset:
+        n_observed = 100
+
+        def predict(self, observed, horizon=20, dt=0.1):
+            motion = by_first_frame[np.asarray(observed)[0].tobytes()]
+            index = np.minimum(99 + np.arange(horizon) * 10, motion.n_frames - 1)
+            means = np.zeros((horizon, 11, 3))
+            means[:, :4] = motion.joints[index] + [0.1, 0.0, 0.0]
+            means[0, :4] = motion.joints[99]
+            return comoto.HumanPrediction(np.arange(horizon) * dt, means, np.tile(np.eye(3) * 1e-6, (horizon, 11, 1, 1)))
+
+        def classify(self, observed):
+            return "still" if np.ptp(observed, axis=0).max() == 0 else "reach"
+
+    motions = synthetic(3, seed=4)
+    by_first_frame = {m.frames[0].tobytes(): m for m in motions}
+    figures = evaluate_predictor(Offset(), motions)
+    assert figures["palm_ade"] == pytest.approx(0.1) and figures["palm_fde"] == pytest.approx(0.1)
+    assert figures["coverage_95"] == 0.0 and figures["classification_accuracy"] == 1.0
+    assert figures["scored_samples"].startswith("1 to 19")

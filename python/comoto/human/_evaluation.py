@@ -18,9 +18,14 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
     ``palm_ade``, ``palm_fde``, ``elbow_ade``, ``elbow_fde`` (m): mean and final displacement of the
     predicted mean; ``coverage_95``: fraction of true arm-joint positions inside the predicted 95 %
     ellipsoid; ``classification_accuracy``: each motion classified as a reach and its still version
-    (final pose held) as still; ``n_test``.
+    (final pose held) as still; ``n_test``; ``scored_samples``, which samples these count.
+
+    Only samples strictly after the last observed frame count: the first predicted sample is that
+    frame, which a predictor knows, and scoring it would flatter every figure.
     """
     motions = list(motions)
+    if horizon < 2:
+        raise ValueError("horizon: at least 2 samples, the first being the last observed frame")
     if not motions:
         raise ValueError("motions: nothing to evaluate")
     n_obs = predictor.n_observed
@@ -30,11 +35,11 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
         prediction = predictor.predict(motion.frames[:n_obs], horizon=horizon, dt=dt)
         index = np.minimum(n_obs - 1 + np.arange(horizon) * step, motion.n_frames - 1)
         truth = motion.joints[index]  # (horizon, 4, 3)
-        error = np.linalg.norm(prediction.means[:, :4] - truth, axis=2)
+        error = np.linalg.norm(prediction.means[1:, :4] - truth[1:], axis=2)
         palm.append(error[:, 3])
         elbow.append(error[:, 1])
-        d = truth - prediction.means[:, :4]
-        m2 = np.einsum("tja,tjab,tjb->tj", d, np.linalg.inv(prediction.covariances[:, :4]), d)
+        d = truth[1:] - prediction.means[1:, :4]
+        m2 = np.einsum("tja,tjab,tjb->tj", d, np.linalg.inv(prediction.covariances[1:, :4]), d)
         inside.append(m2 <= CHI2_95)
         correct.append(predictor.classify(motion.frames[:n_obs]) == "reach")
         correct.append(predictor.classify(motion.still().frames[:n_obs]) == "still")
@@ -47,4 +52,5 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
         "coverage_95": float(np.mean(inside)),
         "classification_accuracy": float(np.mean(correct)),
         "n_test": len(motions),
+        "scored_samples": f"1 to {horizon - 1} of the prediction ({dt:g} to {(horizon - 1) * dt:g} s after the last observed frame)",
     }
