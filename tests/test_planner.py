@@ -222,3 +222,20 @@ def test_a_comoto_plan_on_the_real_arm_keeps_its_limits_sampled_at_1_khz(person)
     assert np.abs(qd / robot.velocity_limits).max() > 0.99  # the limit is what shapes this plan
     np.testing.assert_array_equal(result.trajectory.positions[-1], scenario.goal)
     np.testing.assert_allclose(q[-1], scenario.goal, atol=1e-12)
+
+
+def test_a_warm_start_from_the_plan_itself_stops_at_once_and_a_time_limit_is_a_status(person):
+    robot = comoto.Robot.iiwa14()
+    from comoto.scenarios import paper_scenarios
+
+    scenario = paper_scenarios()[1]
+    planner = comoto.Planner(robot)
+    first = planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, candidate_goals=GOALS)
+    again = planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, candidate_goals=GOALS, initial=first.trajectory)
+    assert again.success and again.iterations < first.iterations
+    assert again.objective <= first.objective * (1 + 1e-9)
+    hurried = comoto.Planner(robot, time_limit=1e-9).plan(scenario.start, scenario.goal, person, target_object=TARGET, candidate_goals=GOALS)
+    assert hurried.status == "DeadlineReached" and not hurried.success
+    hurried.trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+    with pytest.raises(comoto.InputError, match="initial"):
+        planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, initial=np.zeros((3, 7)))

@@ -103,6 +103,7 @@ class Planner:
         candidate_goals: NDArray[np.float64],
         weights: dict[str, float | None],
         obstacles: list[Obstacle],
+        initial: NDArray[np.float64] | None = None,
     ) -> dict[str, Any]: ...
     def evaluate(
         self,

@@ -51,7 +51,8 @@ class PlanResult:
     """``"Converged"``, ``"IterationLimit"``, ``"ConstraintsViolated"``, ``"QpFailed(...)"``,
     ``"LimitsInfeasible(...)"`` (no motion in the time given keeps the limits; it says how long the
     shortest takes) or
-    ``"LimitsViolated(...)"`` (the result breaks a limit in force: where and by how much)."""
+    ``"LimitsViolated(...)"`` (the result breaks a limit in force: where and by how much) or
+    ``"DeadlineReached"`` (the planner's ``time_limit`` came first)."""
     success: bool
     iterations: int
     qp_solves: int
@@ -103,11 +104,14 @@ class Planner:
     min_approx_improve, min_approx_improve_frac : float, optional
         Stop when a step's model promises less improvement than this, or than this fraction of
         the objective (TrajOpt's 1e-4 and 1e-3 by default).
+    time_limit : float, optional
+        Wall-clock seconds a plan may take: when they are up, it returns the last accepted iterate
+        (within the limits) with status ``"DeadlineReached"``. None by default.
     """
 
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
                  acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm",
-                 max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None):
+                 max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None, time_limit=None):
         for name, value in (("timesteps", timesteps), ("collision_substeps", collision_substeps)):
             # The core checks the range; this keeps a negative or huge value from the conversion's OverflowError.
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 0 <= value < 2**32:
@@ -130,7 +134,7 @@ class Planner:
         if weights is not None and not isinstance(weights, Weights):
             raise InputError(f"weights: expected comoto.Weights, got {type(weights).__name__}")
         sco = {k: float(v) for k, v in (("max_iter", max_iter), ("trust_box_size", trust_box_size), ("min_approx_improve", min_approx_improve),
-                                        ("min_approx_improve_frac", min_approx_improve_frac)) if v is not None}
+                                        ("min_approx_improve_frac", min_approx_improve_frac), ("time_limit", time_limit)) if v is not None}
         self.robot = robot
         self.timesteps = int(timesteps)
         self.dt = float(dt)
@@ -188,7 +192,7 @@ class Planner:
         nominal = as_float_array(getattr(nominal, "positions", nominal), "nominal", shape=(self.timesteps, self.robot.dof))
         return human._core, nominal, tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
 
-    def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None):
+    def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, initial=None):
         """Adapt the nominal trajectory around a predicted person (CoMOTO).
 
         Parameters
@@ -205,10 +209,15 @@ class Planner:
             End-effector goals an observer considers besides the true one (legibility).
         obstacles : sequence of obstacles, kept ``d_safe`` away.
         weights : Weights, optional; the planner's by default.
+        initial : (timesteps, dof) array or Trajectory, optional
+            Where the optimization starts (a warm start, such as the previous plan moved on by the
+            time elapsed); the nominal by default.
         """
         start, goal = self._q(start, "start"), self._q(goal, "goal")
         args = self._scene(human, nominal, target_object, candidate_goals, weights, start, goal, obstacles)
-        return self._result(self._core.plan(start, goal, *args))
+        if initial is not None:
+            initial = as_float_array(getattr(initial, "positions", initial), "initial", shape=(self.timesteps, self.robot.dof))
+        return self._result(self._core.plan(start, goal, *args, initial))
 
     def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, goal=None):
         """The unweighted value of every term of ``weights`` on ``trajectory`` (its first waypoint

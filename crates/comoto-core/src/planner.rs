@@ -201,7 +201,13 @@ impl Planner {
 
     /// Plans with CoMOTO from the nominal trajectory.
     pub fn plan(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle]) -> Result<ScoResult> {
+        self.plan_from(start, goal, scene, weights, obstacles, &scene.nominal)
+    }
+
+    /// Plans with CoMOTO from `initial` (`n_timesteps x dof`): a warm start, such as the previous
+    /// plan moved on by the time elapsed since.
+    pub fn plan_from(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle], initial: &[f64]) -> Result<ScoResult> {
         let problem = self.comoto_problem(start, goal, scene, weights, obstacles)?;
-        solve(&problem, Some(&scene.nominal), &self.settings.sco)
+        solve(&problem, Some(initial), &self.settings.sco)
     }
 }

@@ -223,3 +223,21 @@ fn a_step_to_an_undefined_merit_is_rejected() {
     assert!((0..10).all(|t| result.trajectory[t * 7] <= 0.3));
     assert!(result.trajectory[5 * 7] > 0.05, "it still moved towards the pull");
 }
+
+#[test]
+fn a_time_limit_returns_the_last_accepted_iterate_within_the_limits() {
+    let robot = iiwa();
+    let limits = Limits::of(&robot);
+    let mut problem = Problem::new(robot.clone(), 20, 0.1, vec![0.0; 7], vec![0.5; 7], limits.clone()).unwrap();
+    problem.add_cost(1.0, Box::new(JointVelocity)).unwrap();
+    problem.add_cost(1.0, Box::new(Pull(vec![1.5; 7]))).unwrap();
+    let unlimited = solve(&problem, None, &precise()).unwrap();
+    assert_eq!(unlimited.status, ScoStatus::Converged);
+    // A limit too short for a single step: the initial trajectory comes back, within the limits.
+    let hurried = solve(&problem, None, &ScoSettings { time_limit_s: Some(1e-9), ..precise() }).unwrap();
+    assert_eq!(hurried.status, ScoStatus::DeadlineReached);
+    assert_eq!(hurried.trajectory, problem.straight_line());
+    assert_eq!(comoto_core::spline::limit_violation(&hurried.trajectory, 7, 0.1, &limits), None);
+    assert!(hurried.objective > unlimited.objective);
+    assert!(ScoSettings { time_limit_s: Some(-1.0), ..Default::default() }.validate().unwrap_err().to_string().starts_with("time_limit:"));
+}

@@ -153,6 +153,7 @@ impl PyPlanner {
                 "min_approx_improve" => settings.min_approx_improve = value,
                 "min_approx_improve_frac" => settings.min_approx_improve_frac = value,
                 "constraint_tolerance" => settings.constraint_tolerance = value,
+                "time_limit" => settings.time_limit_s = Some(value),
                 other => return Err(bad("sco", format!("unknown setting '{other}'"))),
             }
         }
@@ -177,6 +178,7 @@ impl PyPlanner {
     }
 
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (start, goal, human, nominal, target_object, candidate_goals, weights, obstacles, initial=None))]
     fn plan<'py>(
         &self,
         py: Python<'py>,
@@ -188,10 +190,14 @@ impl PyPlanner {
         candidate_goals: PyReadonlyArray2<'py, f64>,
         weights: HashMap<String, Option<f64>>,
         obstacles: Vec<PyRef<'py, PyObstacle>>,
+        initial: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
         let (start, goal) = (vector(start), vector(goal));
-        let result = py.detach(|| self.inner.plan(start, goal, &args.scene, &args.weights, &args.obstacles)).map_err(py_err)?;
+        let initial: Vec<f64> = initial.map_or_else(|| args.scene.nominal.clone(), |a| a.as_array().iter().copied().collect());
+        let result = py
+            .detach(|| self.inner.plan_from(start, goal, &args.scene, &args.weights, &args.obstacles, &initial))
+            .map_err(py_err)?;
         result_dict(py, result, self.inner.robot().dof())
     }
 

@@ -44,6 +44,9 @@ pub struct ScoSettings {
     pub constraint_tolerance: f64,
     /// Interior-point iterations allowed to Clarabel per subproblem.
     pub qp_max_iter: u32,
+    /// Wall-clock seconds the solve may take: when they are up, it returns the last accepted
+    /// iterate (which keeps the limits) as [`ScoStatus::DeadlineReached`]. None by default.
+    pub time_limit_s: Option<f64>,
 }
 
 impl Default for ScoSettings {
@@ -62,6 +65,7 @@ impl Default for ScoSettings {
             merit_coeff_increase_ratio: 10.0,
             constraint_tolerance: 1e-4,
             qp_max_iter: 100,
+            time_limit_s: None,
         }
     }
 }
@@ -69,6 +73,9 @@ impl Default for ScoSettings {
 impl ScoSettings {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
+        if let Some(t) = self.time_limit_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(Error::argument("time_limit", format!("must be finite and positive, got {t}")));
+        }
         let positive = [
             ("trust_box_size", self.trust_box_size),
             ("min_trust_box_size", self.min_trust_box_size),
@@ -113,6 +120,8 @@ pub enum ScoStatus {
     LimitsInfeasible(String),
     /// The result breaks a limit in force (which, where and by how much).
     LimitsViolated(String),
+    /// The time limit came first; the last accepted iterate is returned.
+    DeadlineReached,
 }
 
 impl ScoStatus {
@@ -205,6 +214,7 @@ fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut Traje
 pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings) -> Result<ScoResult> {
     settings.validate()?;
     let started = Instant::now();
+    let out_of_time = || settings.time_limit_s.is_some_and(|limit| started.elapsed().as_secs_f64() >= limit);
     let mut timings = Timings::default();
     let mut x = initial.map(<[f64]>::to_vec).unwrap_or_else(|| problem.straight_line());
     let dof = problem.robot().dof();
@@ -247,6 +257,10 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     'penalty: for _ in 0..settings.max_merit_coeff_increases {
         let mut converged = false;
         for _ in 0..settings.max_iter {
+            if out_of_time() {
+                status = ScoStatus::DeadlineReached;
+                break 'penalty;
+            }
             let merit = costs + mu * violation;
             let clock = Instant::now();
             model.clear();
@@ -259,6 +273,10 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
             timings.convexify_s += clock.elapsed().as_secs_f64();
             iterations += 1;
             loop {
+                if out_of_time() {
+                    status = ScoStatus::DeadlineReached;
+                    break 'penalty;
+                }
                 let clock = Instant::now();
                 let outcome = qp.solve(problem, &model, &x, trust);
                 timings.qp_s += clock.elapsed().as_secs_f64();
