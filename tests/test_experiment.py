@@ -126,8 +126,12 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "people: synthetic" in printed and "CoMOTO" in printed
-    results = json.loads((out / "results.json").read_text())
+    def no_nan(constant):
+        raise ValueError(f"results.json holds {constant}, which standard JSON does not allow")
+
+    results = json.loads((out / "results.json").read_text(), parse_constant=no_nan)
     assert results["data"] == "synthetic"
+    assert results["scenarios"]["two"]["nominal"]["nom"]["mean"] is None  # undefined for the Nominal itself
     assert set(results["scenarios"]["two"]) == {"comoto", "nominal", "speed-adjusted", "legible", "dist-vis"}
     comoto_dst = results["scenarios"]["two"]["comoto"]["dst"]
     assert len(comoto_dst["values"]) == 2 and comoto_dst["sd"] == pytest.approx(np.std(comoto_dst["values"]))
@@ -148,7 +152,8 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     parallel = json.loads((tmp_path / "parallel" / "results.json").read_text())
     for approach, values in results["scenarios"]["two"].items():
         for metric in ("dst", "vis", "leg", "nom", "min_sep"):
-            np.testing.assert_allclose(parallel["scenarios"]["two"][approach][metric]["values"], values[metric]["values"])
+            np.testing.assert_allclose(np.array(parallel["scenarios"]["two"][approach][metric]["values"], dtype=float),
+                                       np.array(values[metric]["values"], dtype=float))
 
 
 def test_table_bolds_the_best_and_no_one_when_all_tie():

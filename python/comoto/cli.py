@@ -102,7 +102,7 @@ def _evaluate(args):
     summary = stats.summarize(results["trials"])
     results["scenarios"] = summary
     results["stats"] = stats.statistics(results["trials"], [s.name for s in scenarios])
-    (out / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    (out / "results.json").write_text(experiment.dumps(results))
     (out / "table.md").write_text(report.markdown(summary, results["stats"]))
     report.write_csv(out / "table.csv", summary)
     for scenario in summary:

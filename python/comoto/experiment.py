@@ -211,6 +211,21 @@ class Experiment:
         return out, separations
 
 
+def dumps(results):
+    """``results`` as standard JSON: an undefined figure (NaN, or an infinity) is ``null``."""
+
+    def clean(value):
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(v) for v in value]
+        if isinstance(value, (float, np.floating)):
+            return float(value) if np.isfinite(value) else None
+        return value.item() if isinstance(value, np.generic) else value
+
+    return json.dumps(clean(results), indent=1, allow_nan=False)
+
+
 #: The experiment that forked worker processes run trials of (set before the pool starts).
 _SHARED = None
 
@@ -247,7 +262,7 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
                     results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "approach": approach,
                                                 "reason": f"planner status {values['status']} (metrics kept)"})
             progress(f"{label}: done ({time.perf_counter() - started:.0f} s)")
-        (out_dir / "results.json").write_text(json.dumps(results, indent=1, default=float))
+        (out_dir / "results.json").write_text(dumps(results))
 
     if jobs <= 1:
         for done, (scenario, spec) in enumerate(tasks, start=1):
