@@ -68,7 +68,6 @@ def _predict_eval(args):
 
 def _evaluate(args):
     """Run the paper's experiment and write its table and pictures."""
-    import json
     import shutil
     from pathlib import Path
 
