@@ -86,7 +86,7 @@ class Planner:
     acceleration_limits : array, optional
         Joint acceleration limits in force (rad/s^2); none by default.
 
-    Every limit in force holds for the whole motion between waypoints (the clamped cubic spline
+    Every limit in force holds for the whole motion between waypoints (the cubic Hermite spline
     of :class:`Trajectory`), not only at the waypoints; a plan that breaks one is not a success.
     d_safe : float
         Clearance kept from obstacles (m).
