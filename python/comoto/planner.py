@@ -73,7 +73,7 @@ class Planner:
     ----------
     robot : Robot
     timesteps : int
-        Waypoints, start and goal included (at least 3).
+        Waypoints, start and goal included (3 to 100000).
     dt : float
         Seconds between waypoints; a prediction given to :meth:`plan` must use the same step.
     weights : Weights, optional
@@ -85,9 +85,6 @@ class Planner:
         arm cannot follow such a plan; for comparison with planners that ignore them).
     acceleration_limits : array, optional
         Joint acceleration limits in force (rad/s^2); none by default.
-
-    Every limit in force holds for the whole motion between waypoints (the cubic Hermite spline
-    of :class:`Trajectory`), not only at the waypoints; a plan that breaks one is not a success.
     d_safe : float
         Clearance kept from obstacles (m).
     collision_substeps : int
@@ -107,6 +104,11 @@ class Planner:
     time_limit : float, optional
         Wall-clock seconds a plan may take: when they are up, it returns the last accepted iterate
         (within the limits) with status ``"DeadlineReached"``. None by default.
+
+    Notes
+    -----
+    Every limit in force holds for the whole motion between waypoints (the cubic Hermite spline
+    of :class:`Trajectory`), not only at the waypoints; a plan that breaks one is not a success.
     """
 
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
