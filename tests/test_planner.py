@@ -239,3 +239,26 @@ def test_a_warm_start_from_the_plan_itself_stops_at_once_and_a_time_limit_is_a_s
     hurried.trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
     with pytest.raises(comoto.InputError, match="initial"):
         planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, initial=np.zeros((3, 7)))
+
+
+def test_a_plan_can_start_while_the_robot_moves(person):
+    from comoto.scenarios import paper_scenarios
+
+    robot = comoto.Robot.iiwa14()
+    scenario = paper_scenarios()[1]
+    planner = comoto.Planner(robot)
+    # Away from the limits a3, a4 and a6 start at.
+    moving = 0.5 * robot.velocity_limits * np.array([1, -1, -1, 1, 1, -1, 1])
+    result = planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, candidate_goals=GOALS, start_velocity=moving)
+    assert result.success, result.status
+    np.testing.assert_allclose(result.trajectory(0.0, 1), moving, atol=1e-12)
+    np.testing.assert_allclose(result.trajectory(1.9, 1), 0.0, atol=1e-12)
+    result.trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+    # Inner knot velocities are the central differences, as for a plan from rest.
+    q = result.trajectory.positions
+    np.testing.assert_allclose(result.trajectory.velocities[1:-1], (q[2:] - q[:-2]) / 0.2, atol=1e-9)
+    with pytest.raises(comoto.InputError, match="start_velocity: joint 0"):
+        planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, start_velocity=2 * robot.velocity_limits)
+    # Towards a3's limit, which it starts at: no waypoints can help, and the status says why.
+    towards = planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, start_velocity=-moving)
+    assert towards.status.startswith("LimitsInfeasible") and "the start velocity takes joint" in towards.status

@@ -104,6 +104,7 @@ class Planner:
         weights: dict[str, float | None],
         obstacles: list[Obstacle],
         initial: NDArray[np.float64] | None = None,
+        start_velocity: NDArray[np.float64] | None = None,
     ) -> dict[str, Any]: ...
     def evaluate(
         self,

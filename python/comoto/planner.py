@@ -164,7 +164,7 @@ class Planner:
         return [o._core for o in obstacles]
 
     def _result(self, raw):
-        trajectory = Trajectory(self.times, raw.pop("trajectory"), self.robot.joint_names)
+        trajectory = Trajectory(self.times, raw.pop("trajectory"), self.robot.joint_names, velocities=raw.pop("velocities"))
         return PlanResult(trajectory=trajectory, solve_time=raw["timings"]["total"], **raw)
 
     def nominal(self, start, goal, obstacles=()):
@@ -194,7 +194,8 @@ class Planner:
         nominal = as_float_array(getattr(nominal, "positions", nominal), "nominal", shape=(self.timesteps, self.robot.dof))
         return human._core, nominal, tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
 
-    def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, initial=None):
+    def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, initial=None,
+             start_velocity=None):
         """Adapt the nominal trajectory around a predicted person (CoMOTO).
 
         Parameters
@@ -214,12 +215,17 @@ class Planner:
         initial : (timesteps, dof) array or Trajectory, optional
             Where the optimization starts (a warm start, such as the previous plan moved on by the
             time elapsed); the nominal by default.
+        start_velocity : (dof,) array, optional
+            The robot's joint velocities as the plan begins (within the velocity limits); at rest
+            by default. The plan's motion starts with them.
         """
         start, goal = self._q(start, "start"), self._q(goal, "goal")
         args = self._scene(human, nominal, target_object, candidate_goals, weights, start, goal, obstacles)
         if initial is not None:
             initial = as_float_array(getattr(initial, "positions", initial), "initial", shape=(self.timesteps, self.robot.dof))
-        return self._result(self._core.plan(start, goal, *args, initial))
+        if start_velocity is not None:
+            start_velocity = as_float_array(start_velocity, "start_velocity", shape=(self.robot.dof,))
+        return self._result(self._core.plan(start, goal, *args, initial, start_velocity))
 
     def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, goal=None):
         """The unweighted value of every term of ``weights`` on ``trajectory`` (its first waypoint

@@ -201,13 +201,27 @@ impl Planner {
 
     /// Plans with CoMOTO from the nominal trajectory.
     pub fn plan(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle]) -> Result<ScoResult> {
-        self.plan_from(start, goal, scene, weights, obstacles, &scene.nominal)
+        self.plan_from(start, None, goal, scene, weights, obstacles, &scene.nominal)
     }
 
-    /// Plans with CoMOTO from `initial` (`n_timesteps x dof`): a warm start, such as the previous
-    /// plan moved on by the time elapsed since.
-    pub fn plan_from(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle], initial: &[f64]) -> Result<ScoResult> {
-        let problem = self.comoto_problem(start, goal, scene, weights, obstacles)?;
+    /// Plans with CoMOTO from `initial` (`n_timesteps x dof`), a warm start such as the previous
+    /// plan moved on by the time elapsed since, for a robot moving at `start_velocity` (at rest
+    /// when `None`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn plan_from(
+        &self,
+        start: Vec<f64>,
+        start_velocity: Option<Vec<f64>>,
+        goal: Vec<f64>,
+        scene: &Scene,
+        weights: &Weights,
+        obstacles: &[Obstacle],
+        initial: &[f64],
+    ) -> Result<ScoResult> {
+        let mut problem = self.comoto_problem(start, goal, scene, weights, obstacles)?;
+        if let Some(velocity) = start_velocity {
+            problem.set_start_velocity(velocity)?;
+        }
         solve(&problem, Some(initial), &self.settings.sco)
     }
 }

@@ -57,6 +57,7 @@ pub struct Problem {
     n_timesteps: usize,
     dt_s: f64,
     start: Vec<f64>,
+    start_velocity: Vec<f64>,
     goal: Vec<f64>,
     limits: Limits,
     points: RobotPoints,
@@ -117,7 +118,29 @@ impl Problem {
             }
         }
         let points = RobotPoints::default_for(&robot);
-        Ok(Self { robot, n_timesteps, dt_s, start, goal, limits, points, costs: Vec::new(), constraints: Vec::new() })
+        let start_velocity = vec![0.0; dof];
+        Ok(Self { robot, n_timesteps, dt_s, start, start_velocity, goal, limits, points, costs: Vec::new(), constraints: Vec::new() })
+    }
+
+    /// Sets the robot's joint velocities as the motion begins (at rest by default): the spline of
+    /// the plan starts with them. They must be finite and within the velocity limits.
+    pub fn set_start_velocity(&mut self, velocity: Vec<f64>) -> Result<()> {
+        check_vector("start_velocity", &velocity, self.robot.dof())?;
+        if let Some(j) = (0..velocity.len()).find(|&j| !velocity[j].is_finite()) {
+            return Err(Error::argument("start_velocity", format!("joint {j} is not finite")));
+        }
+        if let Some(limits) = &self.limits.velocity
+            && let Some(j) = (0..velocity.len()).find(|&j| velocity[j].abs() > limits[j])
+        {
+            return Err(Error::argument("start_velocity", format!("joint {j}: {} is beyond its limit {}", velocity[j], limits[j])));
+        }
+        self.start_velocity = velocity;
+        Ok(())
+    }
+
+    /// The joint velocities as the motion begins.
+    pub fn start_velocity(&self) -> &[f64] {
+        &self.start_velocity
     }
 
     /// Replaces the robot points that costs look at.

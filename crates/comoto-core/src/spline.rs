@@ -1,6 +1,7 @@
 //! The motion a plan stands for between its waypoints: the cubic Hermite spline through them with
-//! central-difference knot velocities, at rest at the start and at the goal (a Catmull-Rom
-//! spline; what a ROS joint trajectory controller executes from positions and velocities).
+//! central-difference knot velocities, starting at the robot's velocity (at rest by default) and
+//! at rest at the goal (a Catmull-Rom spline; what a ROS joint trajectory controller executes from
+//! positions and velocities).
 //!
 //! A segment from waypoint `k` to `k + 1` is a cubic Bezier curve in time; its position, velocity
 //! and acceleration each stay within the convex hull of their control points. The optimizer bounds
@@ -34,18 +35,28 @@ pub fn acceleration_ends(dt: f64) -> [SegmentForm; 2] {
 }
 
 /// The velocity of knot `t` of joint `j` as a form in the waypoints (trajectory indices of an
-/// `n x dof` trajectory): the central difference at inner knots, at rest at both ends.
-pub fn knot_velocity(dof: usize, n: usize, dt: f64, t: usize, j: usize) -> Vec<(usize, f64)> {
-    if t == 0 || t + 1 >= n {
-        return Vec::new();
+/// `n x dof` trajectory) plus a constant: the central difference at inner knots,
+/// `start_velocity[j]` at the first (the robot's velocity as the motion begins), at rest at the
+/// last.
+pub fn knot_velocity(dof: usize, n: usize, dt: f64, start_velocity: &[f64], t: usize, j: usize) -> (Vec<(usize, f64)>, f64) {
+    if t == 0 {
+        return (Vec::new(), start_velocity[j]);
     }
-    vec![((t + 1) * dof + j, 0.5 / dt), ((t - 1) * dof + j, -0.5 / dt)]
+    if t + 1 >= n {
+        return (Vec::new(), 0.0);
+    }
+    (vec![((t + 1) * dof + j, 0.5 / dt), ((t - 1) * dof + j, -0.5 / dt)], 0.0)
 }
 
 /// The knot velocities of the spline through `x` (`n x dof`, row-major).
-pub fn knot_velocities(x: &[f64], dof: usize, dt: f64) -> Vec<f64> {
+pub fn knot_velocities(x: &[f64], dof: usize, dt: f64, start_velocity: &[f64]) -> Vec<f64> {
     let n = x.len() / dof;
-    (0..x.len()).map(|i| knot_velocity(dof, n, dt, i / dof, i % dof).iter().map(|&(k, c)| c * x[k]).sum()).collect()
+    (0..x.len())
+        .map(|i| {
+            let (form, constant) = knot_velocity(dof, n, dt, start_velocity, i / dof, i % dof);
+            constant + form.iter().map(|&(k, c)| c * x[k]).sum::<f64>()
+        })
+        .collect()
 }
 
 /// Which limit a motion breaks first, and where.
@@ -68,10 +79,10 @@ pub const POSITION_TOLERANCE: f64 = 1e-9;
 /// Velocity and acceleration limits hold to this fraction.
 pub const RATE_TOLERANCE: f64 = 1e-6;
 
-/// The first limit of `limits` that the spline through `x` breaks anywhere along its segments,
-/// found at the exact extrema of each cubic.
-pub fn limit_violation(x: &[f64], dof: usize, dt: f64, limits: &Limits) -> Option<LimitViolation> {
-    let v = knot_velocities(x, dof, dt);
+/// The first limit of `limits` that the spline through `x` (starting at `start_velocity`) breaks
+/// anywhere along its segments, found at the exact extrema of each cubic.
+pub fn limit_violation(x: &[f64], dof: usize, dt: f64, start_velocity: &[f64], limits: &Limits) -> Option<LimitViolation> {
+    let v = knot_velocities(x, dof, dt, start_velocity);
     let n = x.len() / dof;
     for k in 0..n - 1 {
         for j in 0..dof {
@@ -141,7 +152,7 @@ mod tests {
     fn control_points_bound_the_motion() {
         let (dof, dt) = (2, 0.1);
         let x: Vec<f64> = (0..12).map(|k| ((k * 7 % 5) as f64 * 0.3).sin()).collect();
-        let v = knot_velocities(&x, dof, dt);
+        let v = knot_velocities(&x, dof, dt, &[0.0; 2]);
         let dot = |f: SegmentForm, s: [f64; 4]| f.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
         for k in 0..x.len() / dof - 1 {
             for j in 0..dof {

@@ -91,7 +91,7 @@ fn an_active_joint_limit_holds_along_the_motion_at_little_cost() {
     problem.add_cost(0.5, Box::new(Pull(target.clone()))).unwrap();
     let result = solve(&problem, None, &precise()).unwrap();
     assert_eq!(result.status, ScoStatus::Converged);
-    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &limits), None);
+    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &[0.0; 7], &limits), None);
     let mut active = 0;
     for j in 0..7 {
         // Keeping the limit between waypoints too costs a little more than keeping it at them.
@@ -102,7 +102,7 @@ fn an_active_joint_limit_holds_along_the_motion_at_little_cost() {
         // The motion comes within 1 mrad of the limit (the control points that bound it touch it).
         let mut tighter = limits.clone();
         tighter.upper[j] -= 1e-3;
-        active += comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &tighter).is_some_and(|v| v.joint == j) as usize;
+        active += comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &[0.0; 7], &tighter).is_some_and(|v| v.joint == j) as usize;
     }
     assert!(active >= 3, "the limits must be active ({active} joints)");
 }
@@ -137,7 +137,7 @@ fn bad_problems_are_refused_naming_the_argument() {
 /// The largest speed along the spline through `x`, relative to the limits, from its samples 1 ms
 /// apart (the knot velocities are checked against the spline's own continuity elsewhere).
 fn sampled_peak_ratio(x: &[f64], dof: usize, dt: f64, limits: &[f64]) -> f64 {
-    let v = comoto_core::spline::knot_velocities(x, dof, dt);
+    let v = comoto_core::spline::knot_velocities(x, dof, dt, &vec![0.0; dof]);
     let samples = (dt / 1e-3).round() as usize;
     let mut peak: f64 = 0.0;
     for k in 0..x.len() / dof - 1 {
@@ -174,7 +174,7 @@ fn velocity_and_acceleration_limits_hold_along_the_motion() {
     assert_eq!(result.status, ScoStatus::Converged);
     let peak = sampled_peak_ratio(&result.trajectory, 7, 0.1, speed);
     assert!(peak <= 1.0 + 1e-6 && peak > 0.9, "peak speed ratio {peak}");
-    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &limits), None);
+    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &[0.0; 7], &limits), None);
     assert_eq!(&result.trajectory[39 * 7..], problem.goal());
 
     // Too far for the time given.
@@ -237,7 +237,22 @@ fn a_time_limit_returns_the_last_accepted_iterate_within_the_limits() {
     let hurried = solve(&problem, None, &ScoSettings { time_limit_s: Some(1e-9), ..precise() }).unwrap();
     assert_eq!(hurried.status, ScoStatus::DeadlineReached);
     assert_eq!(hurried.trajectory, problem.straight_line());
-    assert_eq!(comoto_core::spline::limit_violation(&hurried.trajectory, 7, 0.1, &limits), None);
+    assert_eq!(comoto_core::spline::limit_violation(&hurried.trajectory, 7, 0.1, &[0.0; 7], &limits), None);
     assert!(hurried.objective > unlimited.objective);
     assert!(ScoSettings { time_limit_s: Some(-1.0), ..Default::default() }.validate().unwrap_err().to_string().starts_with("time_limit:"));
+}
+
+#[test]
+fn a_motion_can_start_at_the_robot_s_velocity() {
+    let robot = iiwa();
+    let limits = Limits::of(&robot);
+    let mut problem = Problem::new(robot.clone(), 20, 0.1, vec![0.0; 7], vec![0.5; 7], limits.clone()).unwrap();
+    problem.add_cost(1.0, Box::new(Smoothness)).unwrap();
+    let moving = vec![-0.6, 0.4, -0.3, 0.2, 0.5, -0.5, 0.1];
+    problem.set_start_velocity(moving.clone()).unwrap();
+    let result = solve(&problem, None, &precise()).unwrap();
+    assert_eq!(result.status, ScoStatus::Converged);
+    assert_eq!(&result.velocities[..7], &moving[..]);
+    assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &moving, &limits), None);
+    assert!(problem.set_start_velocity(vec![10.0; 7]).unwrap_err().to_string().starts_with("start_velocity: joint 0"));
 }

@@ -70,6 +70,7 @@ fn result_dict<'py>(py: Python<'py>, result: ScoResult, dof: usize) -> PyResult<
     let d = PyDict::new(py);
     let n = result.trajectory.len() / dof;
     d.set_item("trajectory", Array2::from_shape_vec((n, dof), result.trajectory).expect("n x dof").into_pyarray(py))?;
+    d.set_item("velocities", Array2::from_shape_vec((n, dof), result.velocities).expect("n x dof").into_pyarray(py))?;
     d.set_item("status", format!("{:?}", result.status))?;
     d.set_item("success", result.status.is_success())?;
     d.set_item("iterations", result.iterations)?;
@@ -178,7 +179,7 @@ impl PyPlanner {
     }
 
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (start, goal, human, nominal, target_object, candidate_goals, weights, obstacles, initial=None))]
+    #[pyo3(signature = (start, goal, human, nominal, target_object, candidate_goals, weights, obstacles, initial=None, start_velocity=None))]
     fn plan<'py>(
         &self,
         py: Python<'py>,
@@ -191,12 +192,14 @@ impl PyPlanner {
         weights: HashMap<String, Option<f64>>,
         obstacles: Vec<PyRef<'py, PyObstacle>>,
         initial: Option<PyReadonlyArray2<'py, f64>>,
+        start_velocity: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
         let (start, goal) = (vector(start), vector(goal));
         let initial: Vec<f64> = initial.map_or_else(|| args.scene.nominal.clone(), |a| a.as_array().iter().copied().collect());
+        let start_velocity = start_velocity.map(vector);
         let result = py
-            .detach(|| self.inner.plan_from(start, goal, &args.scene, &args.weights, &args.obstacles, &initial))
+            .detach(|| self.inner.plan_from(start, start_velocity, goal, &args.scene, &args.weights, &args.obstacles, &initial))
             .map_err(py_err)?;
         result_dict(py, result, self.inner.robot().dof())
     }

@@ -149,6 +149,8 @@ pub struct Timings {
 pub struct ScoResult {
     /// The trajectory, `n_timesteps x dof` row-major.
     pub trajectory: Vec<f64>,
+    /// The velocity at every waypoint of the spline through it (`spline::knot_velocities`).
+    pub velocities: Vec<f64>,
     /// How the solve ended.
     pub status: ScoStatus,
     /// Accepted steps plus the final, converged one.
@@ -175,9 +177,12 @@ fn merit_parts(problem: &Problem, state: &TrajectoryState) -> (f64, f64) {
 /// Whether some motion of `problem`'s waypoints `dt_s` apart keeps its limits.
 fn limits_feasible(problem: &Problem, dt_s: f64, qp_max_iter: u32) -> bool {
     let (robot, n) = (problem.robot().clone(), problem.n_timesteps());
-    let Ok(timed) = Problem::new(robot, n, dt_s, problem.start().to_vec(), problem.goal().to_vec(), problem.limits().clone()) else {
+    let Ok(mut timed) = Problem::new(robot, n, dt_s, problem.start().to_vec(), problem.goal().to_vec(), problem.limits().clone()) else {
         return false;
     };
+    if timed.set_start_velocity(problem.start_velocity().to_vec()).is_err() {
+        return false;
+    }
     let mut qp = Qp::new(&timed, qp_max_iter);
     qp.guard_all();
     let model = ConvexModel::new(timed.robot().dof(), n);
@@ -207,7 +212,8 @@ fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut Traje
     state.update(problem.robot(), problem.points(), &x);
     let (objective, constraint_violation) = merit_parts(problem, state);
     let timings = Timings { total_s: started.elapsed().as_secs_f64(), ..Timings::default() };
-    ScoResult { costs: problem.term_values(state), trajectory: x, status, iterations: 0, qp_solves: 1, objective, constraint_violation, timings }
+    let velocities = spline::knot_velocities(&x, problem.robot().dof(), problem.dt_s(), problem.start_velocity());
+    ScoResult { costs: problem.term_values(state), trajectory: x, velocities, status, iterations: 0, qp_solves: 1, objective, constraint_violation, timings }
 }
 
 /// Optimizes `problem` from `initial` (by default the joint-space straight line from start to goal).
@@ -229,7 +235,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     let mut model = ConvexModel::new(dof, n);
     // The steps keep the limits, and are measured from an initial trajectory that keeps them too:
     // one that does not is first moved to the nearest that does.
-    if spline::limit_violation(&x, dof, problem.dt_s(), problem.limits()).is_some() {
+    if spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits()).is_some() {
         let mut projection = Qp::new(problem, settings.qp_max_iter);
         projection.guard_all();
         match projection.solve(problem, &model, &x, 1.0) {
@@ -242,6 +248,12 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                 };
                 return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));
             }
+        }
+        // What the waypoints cannot change: the start moving a joint past its limit.
+        if let Some(v) = spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits()) {
+            let joint = &problem.robot().joints()[v.joint].name;
+            let reason = format!("the start velocity takes joint '{joint}' to {} {:.6}, beyond {}, at {:.4} s", v.quantity, v.value, v.limit, v.time_s);
+            return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));
         }
     }
     state.update(problem.robot(), problem.points(), &x);
@@ -330,13 +342,14 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         mu *= settings.merit_coeff_increase_ratio;
         trust = trust.max(settings.min_trust_box_size / settings.trust_shrink_ratio * 1.5);
     }
-    if let (true, Some(v)) = (status.is_success(), spline::limit_violation(&x, dof, problem.dt_s(), problem.limits())) {
+    if let (true, Some(v)) = (status.is_success(), spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits())) {
         let joint = &problem.robot().joints()[v.joint].name;
         status = ScoStatus::LimitsViolated(format!("joint '{joint}' {} {:.9} beyond {} at {:.4} s", v.quantity, v.value, v.limit, v.time_s));
     }
     timings.total_s = started.elapsed().as_secs_f64();
     Ok(ScoResult {
         costs: problem.term_values(&state),
+        velocities: spline::knot_velocities(&x, dof, problem.dt_s(), problem.start_velocity()),
         trajectory: x,
         status,
         iterations,

@@ -185,14 +185,16 @@ impl Qp {
     }
 
     /// A segment form of joint `j` between waypoints `k` and `k + 1` as a form in the waypoints
-    /// (trajectory indices), the knot velocities expanded.
-    fn waypoint_form(&self, form: spline::SegmentForm, dt: f64, k: usize, j: usize) -> Vec<(usize, f64)> {
+    /// (trajectory indices) plus a constant, the knot velocities expanded.
+    fn waypoint_form(&self, problem: &Problem, form: spline::SegmentForm, k: usize, j: usize) -> (Vec<(usize, f64)>, f64) {
         let (a, b) = (k * self.dof + j, (k + 1) * self.dof + j);
-        let mut out = vec![(a, form[0]), (b, form[1])];
+        let (mut out, mut offset) = (vec![(a, form[0]), (b, form[1])], 0.0);
         for (knot, coefficient) in [(k, form[2]), (k + 1, form[3])] {
-            out.extend(spline::knot_velocity(self.dof, self.n_timesteps, dt, knot, j).into_iter().map(|(i, c)| (i, coefficient * c)));
+            let (terms, constant) = spline::knot_velocity(self.dof, self.n_timesteps, problem.dt_s(), problem.start_velocity(), knot, j);
+            out.extend(terms.into_iter().map(|(i, c)| (i, coefficient * c)));
+            offset += coefficient * constant;
         }
-        out
+        (out, offset)
     }
 
     /// Minimizes `model` plus the proximal term of trust size `trust` over steps from `x` that
@@ -201,7 +203,7 @@ impl Qp {
         let (dof, dt) = (self.dof, problem.dt_s());
         let limits = problem.limits();
         let points = self.knot_points();
-        let velocities = spline::knot_velocities(x, dof, dt);
+        let velocities = spline::knot_velocities(x, dof, dt, problem.start_velocity());
         let near = |j: usize, q: f64, v: f64, reach: f64| {
             points.iter().any(|c| {
                 let p = q + c * dt * v;
@@ -218,7 +220,7 @@ impl Qp {
             };
             // An unguarded knot pushed past a limit is guarded and the step solved again.
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
-            let next_velocities = spline::knot_velocities(&next, dof, dt);
+            let next_velocities = spline::knot_velocities(&next, dof, dt, problem.start_velocity());
             let mut overshoot = false;
             for i in 0..self.n_free {
                 if !self.guarded[i] && near(i % dof, next[dof + i], next_velocities[dof + i], 0.0) {
@@ -271,10 +273,10 @@ impl Qp {
         }
     }
 
-    /// Adds the rows `lower <= form . (x + delta) <= upper` for a form in the waypoints, leaving
-    /// out an infinite side.
-    fn push_bounds(&mut self, row: &mut usize, form: &[(usize, f64)], x: &[f64], lower: f64, upper: f64) {
-        let constant: f64 = form.iter().map(|&(i, c)| c * x[i]).sum();
+    /// Adds the rows `lower <= offset + form . (x + delta) <= upper` for a form in the waypoints,
+    /// leaving out an infinite side.
+    fn push_bounds(&mut self, row: &mut usize, (form, offset): &(Vec<(usize, f64)>, f64), x: &[f64], lower: f64, upper: f64) {
+        let constant: f64 = offset + form.iter().map(|&(i, c)| c * x[i]).sum::<f64>();
         for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
             if bound.is_finite() {
                 for &(i, coefficient) in form {
@@ -334,7 +336,7 @@ impl Qp {
         for i in guarded {
             let (t, j) = (i / dof + 1, i % dof);
             let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
-            for form in [vec![(t * dof + j, 1.0)], self.waypoint_form(before, dt, t - 1, j), self.waypoint_form(after, dt, t, j)] {
+            for form in [(vec![(t * dof + j, 1.0)], 0.0), self.waypoint_form(problem, before, t - 1, j), self.waypoint_form(problem, after, t, j)] {
                 self.push_bounds(&mut row, &form, x, lower, upper);
             }
         }
@@ -342,13 +344,13 @@ impl Qp {
             for t in 1..n - 1 {
                 for (j, v_max) in v.iter().enumerate() {
                     let bound = v_max * (1.0 - RATE_MARGIN);
-                    self.push_bounds(&mut row, &spline::knot_velocity(dof, n, dt, t, j), x, -bound, bound);
+                    self.push_bounds(&mut row, &spline::knot_velocity(dof, n, dt, problem.start_velocity(), t, j), x, -bound, bound);
                 }
             }
             for k in 0..n - 1 {
                 for (j, v_max) in v.iter().enumerate() {
                     let bound = v_max * (1.0 - RATE_MARGIN);
-                    self.push_bounds(&mut row, &self.waypoint_form(spline::velocity_control(dt), dt, k, j), x, -bound, bound);
+                    self.push_bounds(&mut row, &self.waypoint_form(problem, spline::velocity_control(dt), k, j), x, -bound, bound);
                 }
             }
         }
@@ -357,7 +359,7 @@ impl Qp {
                 for (j, a_max) in a.iter().enumerate() {
                     for form in spline::acceleration_ends(dt) {
                         let bound = a_max * (1.0 - RATE_MARGIN);
-                        self.push_bounds(&mut row, &self.waypoint_form(form, dt, k, j), x, -bound, bound);
+                        self.push_bounds(&mut row, &self.waypoint_form(problem, form, k, j), x, -bound, bound);
                     }
                 }
             }
