@@ -74,6 +74,14 @@ pub struct LimitViolation {
     pub limit: f64,
 }
 
+impl LimitViolation {
+    /// What was broken, where and when, naming the joint of `robot`.
+    pub fn describe(&self, robot: &crate::Robot) -> String {
+        let joint = &robot.joints()[self.joint].name;
+        format!("joint '{joint}' {} {:.9} beyond {} at {:.4} s", self.quantity, self.value, self.limit, self.time_s)
+    }
+}
+
 /// Position limits hold to this (rad or m).
 pub const POSITION_TOLERANCE: f64 = 1e-9;
 /// Velocity and acceleration limits hold to this fraction.

@@ -144,6 +144,8 @@ def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, spee
     mass = np.zeros((model.nv, model.nv))
     robot_dofs = np.ix_(dadr, dadr)
     positions, velocities, commanded = (np.zeros((n_steps + 1, robot.dof)) for _ in range(3))
+    tool = np.zeros((n_steps + 1, 3))
+    tool_body = model.body(tip).id
     contacts = []
     progress, fraction = t0, 1.0
     for k in range(n_steps + 1):
@@ -163,6 +165,7 @@ def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, spee
         q, qd = data.qpos[qadr], data.qvel[dadr]
         positions[k], velocities[k], commanded[k] = q, qd, q_ref
         mujoco.mj_step1(model, data)
+        tool[k] = data.xpos[tool_body]  # MuJoCo's own kinematics of q, which agree with comoto's
         if data.ncon:  # robot geoms touch only the person's
             deepest = int(np.argmin(data.contact.dist))
             a, b = model.geom_bodyid[data.contact.geom[deepest]]
@@ -173,7 +176,6 @@ def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, spee
         data.ctrl[actuators] = m @ (qdd_ref + KP * (q_ref - q) + KD * (qd_ref - qd)) + data.qfrc_bias[dadr]
         mujoco.mj_step2(model, data)
 
-    tool = np.array([robot.fk(q, tip)[:3, 3] for q in positions])
     tool_ref = np.array([robot.fk(q, tip)[:3, 3] for q in commanded])
     goal_time = metrics.settling_time(times, positions, trajectory.positions[-1])
     return Execution(times, positions, velocities, commanded, np.linalg.norm(tool - tool_ref, axis=1), tuple(contacts),

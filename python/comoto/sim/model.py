@@ -20,12 +20,6 @@ _INACTIVE_BAND = 10.0
 _ROBOT, _PERSON = 1, 2
 
 
-def _mujoco():
-    import mujoco
-
-    return mujoco
-
-
 def _urdf_for_mujoco(robot):
     """The robot's URDF text as MuJoCo should read it, and the mesh files it names: joints off the
     actuated chain fixed (comoto holds them at zero), fixed links kept as bodies (so that the tip
@@ -75,7 +69,8 @@ def build(robot, limb_length=None):
     :data:`comoto.metrics.HUMAN_SEGMENTS`), a person. ``names`` maps comoto's joint names to MuJoCo
     joints and lists the person's mocap bodies. Raises :class:`URDFError` naming what MuJoCo
     could not build."""
-    mujoco = _mujoco()
+    import mujoco
+
     text, assets = _urdf_for_mujoco(robot)
     try:
         spec = mujoco.MjSpec.from_string(text, assets=assets)

@@ -251,8 +251,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         }
         // What the waypoints cannot change: the start moving a joint past its limit.
         if let Some(v) = spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits()) {
-            let joint = &problem.robot().joints()[v.joint].name;
-            let reason = format!("the start velocity takes joint '{joint}' to {} {:.6}, beyond {}, at {:.4} s", v.quantity, v.value, v.limit, v.time_s);
+            let reason = format!("the start velocity takes {}", v.describe(problem.robot()));
             return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));
         }
     }
@@ -343,8 +342,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         trust = trust.max(settings.min_trust_box_size / settings.trust_shrink_ratio * 1.5);
     }
     if let (true, Some(v)) = (status.is_success(), spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits())) {
-        let joint = &problem.robot().joints()[v.joint].name;
-        status = ScoStatus::LimitsViolated(format!("joint '{joint}' {} {:.9} beyond {} at {:.4} s", v.quantity, v.value, v.limit, v.time_s));
+        status = ScoStatus::LimitsViolated(v.describe(problem.robot()));
     }
     timings.total_s = started.elapsed().as_secs_f64();
     Ok(ScoResult {

@@ -8,16 +8,14 @@
 //! every step on its boundary, and Clarabel then needs about ten interior-point iterations; with
 //! no rows near their bounds it needs one or two.
 //!
-//! Limits hold for the spline through the waypoints (the `spline` module): the knot velocities
-//! are variables tied to the waypoints by the spline's continuity rows, and the limits bound the
-//! control points of every segment. Position limits are rows only at the knots within reach of
-//! one ([`GUARD`] trust sizes), or that a step has pushed past one; once guarded, a knot stays so
-//! for the rest of the solve, which keeps the pattern.
+//! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
+//! points of every segment, linear in the waypoints. Position limits are rows only at the knots
+//! within reach of one ([`GUARD`] trust sizes), or that a step has pushed past one; once guarded,
+//! a knot stays so for the rest of the solve, which keeps the pattern.
 //!
-//! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), the
-//! velocities of the same knots while limits need them (rate limits, or a guarded knot; the spline
-//! is at rest at both ends), then one slack per hinge and one per norm. Rows, in cone order: the spline's continuity, the position limits of guarded
-//! knots, velocity and acceleration limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a
+//! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
+//! slack per hinge and one per norm. Rows, in cone order: the position limits of guarded knots,
+//! velocity and acceleration limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a
 //! second-order cone `(s, c + J delta)` per norm.
 
 use clarabel::algebra::CscMatrix;
@@ -264,9 +262,8 @@ impl Qp {
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let (n_free, dof) = (self.n_free, self.dof);
-                let mut step = vec![0.0; self.n_timesteps * dof];
-                step[dof..dof + n_free].copy_from_slice(&solver.solution.x[..n_free]);
+                let mut step = vec![0.0; self.n_timesteps * self.dof];
+                step[self.dof..self.dof + self.n_free].copy_from_slice(&solver.solution.x[..self.n_free]);
                 Ok(step)
             }
             status => Err(status),
@@ -295,7 +292,6 @@ impl Qp {
         let n_free = self.n_free;
         let n_hinges = model.hinges.len();
         let limits = problem.limits();
-        let n_slack_start = n_free;
         self.p.clear();
         self.a.clear();
         self.q.clear();
@@ -365,7 +361,7 @@ impl Qp {
             }
         }
         for (k, h) in model.hinges.iter().enumerate() {
-            let slack = n_slack_start + k;
+            let slack = n_free + k;
             for &(i, coefficient) in &h.entries {
                 if let Some(c) = self.column(i) {
                     self.a.push(row, c, coefficient);
@@ -379,7 +375,7 @@ impl Qp {
         }
         self.cones.push(SupportedConeT::NonnegativeConeT(row));
         for (k, s) in model.norms.iter().enumerate() {
-            self.a.push(row, n_slack_start + n_hinges + k, -1.0);
+            self.a.push(row, n_free + n_hinges + k, -1.0);
             self.b.push(0.0);
             for &(i, column) in &s.entries {
                 if let Some(c) = self.column(i) {
