@@ -158,7 +158,7 @@ def covariances_with(value, index=(3, 2)):
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), legibility="fast"), comoto.InputError, "legibility: expected 'dragan' or 'comoto_code'"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(Q_START, Q_FAR), comoto.InputError, r"start: joint 3 \('joint_a4'\) = -2.54033 is outside the limits"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(7), np.full(7, 2.5)), comoto.InputError, "goal: joint 1"),
-        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(6), np.zeros(7)), comoto.InputError, r"start: expected shape \(7\)"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(6), np.zeros(7)), comoto.InputError, r"start: expected shape \(7,\)"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal([0, 0, np.nan, 0, 0, 0, 0], np.zeros(7)), comoto.InputError, "start: contains NaN"),
     ],
 )

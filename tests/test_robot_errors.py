@@ -114,7 +114,7 @@ def test_unknown_link_lists_the_known_ones():
 def test_bad_obstacles():
     with pytest.raises(comoto.GeometryError, match="sphere radius must be finite and positive"):
         comoto.Sphere(-1.0)
-    with pytest.raises(comoto.InputError, match=r"size: expected shape \(3\)"):
+    with pytest.raises(comoto.InputError, match=r"size: expected shape \(3,\)"):
         comoto.Box([1.0, 2.0])
     with pytest.raises(comoto.InputError, match="pose: the rotation block must be a proper rotation"):
         comoto.Box([1.0, 1.0, 1.0], pose=np.diag([1.0, 1.0, -1.0, 1.0]))

@@ -9,6 +9,7 @@ from .errors import ComotoError, GeometryError, InputError, MeshError, UnknownLi
 from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
 from .planner import PlanResult, Planner, Weights
 from .prediction import SKELETON_JOINTS, HumanPrediction
+from .realtime import Command, RecedingHorizon
 from .robot import IkResult, Robot, SignedDistance
 from .trajectory import Trajectory
 
@@ -20,6 +21,8 @@ __all__ = [
     "Planner",
     "PlanResult",
     "Trajectory",
+    "RecedingHorizon",
+    "Command",
     "Weights",
     "HumanPrediction",
     "SKELETON_JOINTS",

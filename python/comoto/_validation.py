@@ -17,7 +17,7 @@ def as_float_array(value, name, ndim=None, shape=None):
     if ndim is not None and array.ndim != ndim:
         raise InputError(f"{name}: expected {ndim} dimension(s), got shape {array.shape}")
     if shape is not None and any(s is not None and s != a for s, a in zip(shape, array.shape)):
-        wanted = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+        wanted = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise InputError(f"{name}: expected shape {wanted}, got {array.shape}")
     if not np.all(np.isfinite(array)):
         raise InputError(f"{name}: contains NaN or infinite values")

@@ -71,7 +71,7 @@ def _evaluate(args):
     import shutil
     from pathlib import Path
 
-    from . import experiment, plots, report, stats
+    from . import experiment, metrics, plots, report, stats
     from .scenarios import SCENARIO_DIR, Scenario, ScenarioError, paper_scenarios
 
     def scenario(name):
@@ -96,7 +96,7 @@ def _evaluate(args):
     limits = ", ".join(sorted({s.limits for s in scenarios}))
     print(f"people: {source.kind} ({source.location}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
           "fitting the motion predictor...")
-    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute)
+    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute, closed_loop=args.closed_loop)
     results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
     summary = stats.summarize(results["trials"])
     results["scenarios"] = summary
@@ -106,12 +106,15 @@ def _evaluate(args):
     report.write_csv(out / "table.csv", summary)
     for scenario in summary:
         plots.radar(out / f"radar_{scenario}.png", scenario, summary[scenario])
-        plots.separation(out / f"separation_{scenario}.png", scenario, separations.get(scenario, []))
+        plots.separation(out / f"separation_{scenario}.png", scenario, separations.get(scenario, []),
+                         floor=metrics.PROTECTIVE_DISTANCE_M if args.closed_loop else None)
+        if args.closed_loop:
+            plots.solve_times(out / f"solve_times_{scenario}.png", scenario, [t for t in results["trials"] if t["scenario"] == scenario], period=0.05)
     print()
     print(report.terminal(summary, results["stats"], bold=sys.stdout.isatty()))
     if results["failures"]:
         print(f"\n{len(results['failures'])} trial(s) failed; see results.json")
-    print(f"\nwrote {out}/: results.json, table.md, table.csv, radar_*.png, separation_*.png")
+    print(f"\nwrote {out}/: results.json, table.md, table.csv, radar_*.png, separation_*.png" + (", solve_times_*.png" if args.closed_loop else ""))
     return 0
 
 
@@ -133,6 +136,8 @@ def main(argv=None):
                           "(default: each scenario's, the real arm's in the shipped ones)")
     run.add_argument("--execute", choices=["mujoco", "kinematic"], default="mujoco",
                      help="run every motion in MuJoCo (default), or keep the ideal trajectories")
+    run.add_argument("--closed-loop", action="store_true",
+                     help="also run receding-horizon CoMOTO at 20 Hz with the GMM, constant-position and current-frame predictors")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--jobs", type=int, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")

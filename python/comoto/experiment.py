@@ -9,11 +9,13 @@ from pathlib import Path
 import numpy as np
 
 from . import baselines, metrics, sim
-from .human import ReachPredictor, Skeleton, load_recorded, synthetic
+from .human import ConstantPosition, ReachPredictor, Skeleton, load_recorded, synthetic
 from .human._recorded import get_data_home
 from .planner import Planner, Weights
 from .prediction import HumanPrediction
+from .realtime import RecedingHorizon
 from .robot import Robot
+from .scenarios import CLOSED_LOOP_APPROACHES
 
 #: Joint limits of the paper's runs: its start breaks the iiwa description's limits on a4 and a6.
 PAPER_LIMITS = (np.full(7, -2 * np.pi), np.full(7, 2 * np.pi))
@@ -75,17 +77,21 @@ class Plans:
     goal: np.ndarray
     nominal: object
     results: dict
+    frames: np.ndarray
+    """The tracked arm (base frame, 100 Hz) from the motion's start to the end of the run."""
+    tracker_origin: np.ndarray
+    """Where the motion-capture frame has its origin in the robot's base frame."""
 
 
 class Experiment:
     """Everything shared by the trials of one run."""
 
-    def __init__(self, source, profile="default", seed=0, execution="mujoco"):
+    def __init__(self, source, profile="default", seed=0, execution="mujoco", closed_loop=False):
         if profile not in PROFILES:
             raise ValueError(f"profile: expected one of {', '.join(PROFILES)}, got {profile!r}")
         if execution not in EXECUTIONS:
             raise ValueError(f"execution: expected one of {', '.join(EXECUTIONS)}, got {execution!r}")
-        self.source, self.profile, self.seed, self.execution = source, profile, seed, execution
+        self.source, self.profile, self.seed, self.execution, self.closed_loop = source, profile, seed, execution, closed_loop
         self.weights, legibility = PROFILES[profile]
         self.robot = Robot.iiwa14()
         self.points = self.robot.cost_points()
@@ -93,6 +99,14 @@ class Experiment:
         self._planners = {}
         training = source.training + [m.still() for m in source.training]
         self.predictor = ReachPredictor(random_state=seed).fit(training)
+        if closed_loop:
+            self.loop_predictors = dict(zip(CLOSED_LOOP_APPROACHES, (self.predictor, ConstantPosition("residual").fit(source.training),
+                                                                     ConstantPosition("current").fit(source.training))))
+
+    def approaches(self, scenario):
+        """The approaches run on ``scenario``: its own, and the closed loops if asked for."""
+        extra = CLOSED_LOOP_APPROACHES if self.closed_loop else ()
+        return scenario.approaches + tuple(a for a in extra if a not in scenario.approaches)
 
     def planners(self, limits):
         """The planners of a scenario's limits (``"urdf"`` or ``"paper"``): CoMOTO's (which also
@@ -113,7 +127,8 @@ class Experiment:
 
     def config(self):
         return {"profile": self.profile, "seed": self.seed, "weights": self.weights.as_dict(), "data_source": self.source.location,
-                "timesteps": self.planner.timesteps, "dt": self.planner.dt, "n_observed": N_OBSERVED}
+                "timesteps": self.planner.timesteps, "dt": self.planner.dt, "n_observed": N_OBSERVED,
+                "closed_loop": self.closed_loop}
 
     def execution_of(self, scenario):
         """How a scenario's motions run: in MuJoCo, unless the experiment keeps them ideal or the
@@ -168,8 +183,38 @@ class Experiment:
                           ("dist-vis", lambda: plan(planners["dist-vis"], baselines.frozen(human), baselines.DIST_VIS_WEIGHTS))):
             if name in scenario.approaches:
                 results[name] = run()
-        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=int(round(RUN_S * metrics.HUMAN_HZ)) + 1)
-        return Plans(human, ground_truth, target, ee_goals, goal, nominal, {a: results[a] for a in scenario.approaches})
+        n_run = int(round(RUN_S * metrics.HUMAN_HZ)) + 1
+        ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=n_run)
+        tracker_origin = scenario.to_base(np.asarray(spec.world_offset, dtype=float))
+        frames = metrics.pad_human(motion.frames + np.tile(tracker_origin, 4), n=N_OBSERVED - 1 + n_run)
+        return Plans(human, ground_truth, target, ee_goals, goal, nominal, {a: results[a] for a in scenario.approaches if a in results}, frames,
+                     tracker_origin)
+
+    def run_closed_loop(self, approach, scenario, plans, execution):
+        """Run receding-horizon CoMOTO with the approach's predictor for :data:`RUN_S` against the
+        person of ``plans``, who plays back from the motion's start: the loop observes the first
+        second before its first step, as the one-shot plans do. Returns ``(motion, joint values at
+        100 Hz, metrics of the run)``."""
+        loop = RecedingHorizon(self.planners(scenario.limits)["comoto"], self.loop_predictors[approach], plans.goal, target_object=plans.target,
+                               candidate_goals=plans.candidate_goals, tracker_origin=plans.tracker_origin,
+                               protective_distance=metrics.PROTECTIVE_DISTANCE_M)
+        frame_times = (np.arange(len(plans.frames)) - (N_OBSERVED - 1)) / metrics.HUMAN_HZ
+        run = sim.run_closed_loop(loop, scenario.start, frame_times, plans.frames, person=plans.ground_truth, duration=RUN_S, execution=execution)
+        times = np.arange(len(plans.ground_truth)) / metrics.HUMAN_HZ
+        motion = run.trajectory()
+        q = motion(times)
+        solves = np.array([c.solve_time for c in run.commands if c.replanned] or [np.nan])
+        measured = {"peak_speed_ratio": float((np.abs(run.velocities) / self.robot.velocity_limits).max()),
+                    "tracking_error_mm": 0.0 if run.execution is None else 1e3 * float(run.execution.tool_error.max()),
+                    "contact_time": float("nan") if run.execution is None else run.execution.contact_time,
+                    "peak_penetration_mm": float("nan") if run.execution is None else 1e3 * run.execution.peak_penetration,
+                    "solve_time_p50": float(np.median(solves)), "solve_time_p99": float(np.percentile(solves, 99)),
+                    "deadline_misses": float(run.deadline_misses), "replans": float(sum(c.replanned for c in run.commands)),
+                    "goal_time": metrics.settling_time(times, q, plans.goal),
+                    "steps": {"time": [c.time for c in run.commands], "solve_time": [c.solve_time for c in run.commands],
+                              "step_time": [c.step_time for c in run.commands], "status": [c.status for c in run.commands]}}
+        status = "Converged" if run.deadline_misses == 0 else f"DeadlineMissed({run.deadline_misses} steps)"
+        return motion, q, measured, float(np.median([c.step_time for c in run.commands])), status
 
     def trial(self, scenario, spec):
         """Metrics of every approach of ``scenario`` against the person ``spec``, measured on what
@@ -186,10 +231,16 @@ class Experiment:
         evaluate = {"nominal": Weights(distance=None, visibility=None, legibility=None, smoothness=None),
                     "legibility": Weights(distance=None, visibility=None, nominal=None, smoothness=None)}
         out, separations = {}, {}
-        for name, result in plans.results.items():
-            trajectory, plan_time, status = result.trajectory, result.solve_time, result.status
-            motion, q, measured = self.run_motion(name, trajectory, truth, execution)
+        for name in self.approaches(scenario):
+            if name in CLOSED_LOOP_APPROACHES:
+                motion, q, measured, plan_time, status = self.run_closed_loop(name, scenario, plans, execution)
+            else:
+                result = plans.results[name]
+                plan_time, status = result.solve_time, result.status
+                motion, q, measured = self.run_motion(name, result.trajectory, truth, execution)
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, truth, plans.target)
+            m["protective_breaks"], m["person_intrusion_time"] = metrics.protective_breaks(self.robot, self.points, q, truth, separations[name])
+            m["time_to_goal"] = float("nan") if measured["goal_time"] is None else measured["goal_time"]
             # Legibility over the whole motion to the real goal, at the planner's number of waypoints;
             # closeness to the nominal at the nominal's times.
             end = measured["goal_time"] or RUN_S
@@ -207,7 +258,7 @@ class Experiment:
             m["plan_time"] = plan_time
             m.update((k, v) for k, v in measured.items() if k != "goal_time")
             m["status"] = status
-            out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k == "status"}
+            out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k in ("status", "steps")}
         return out, separations
 
 

@@ -87,3 +87,22 @@ def nominal_deviation(ee, ee_nominal):
     """Sum over waypoints of the end-effector distance to the nominal (m); its squared form is
     the core's nominal cost."""
     return float(np.linalg.norm(np.asarray(ee) - np.asarray(ee_nominal), axis=1).sum())
+
+
+#: The protective separation (m) a closed loop keeps (:class:`comoto.RecedingHorizon`), measured
+#: for every approach.
+PROTECTIVE_DISTANCE_M = 0.05
+
+
+def protective_breaks(robot, points, q, human, separations, floor=PROTECTIVE_DISTANCE_M):
+    """Seconds under the protective ``floor`` caused by the robot's own motion, and seconds under
+    it with the robot not to blame (the person came closer to an arm that did not close in), for
+    joint values ``q`` and skeletons ``human`` at 100 Hz with their ``separations``. A sample
+    under the floor is the robot's doing when the arm held where it was a sample before would
+    have been further from the person."""
+    below = np.flatnonzero(np.asarray(separations)[1:] < floor) + 1
+    if len(below) == 0:
+        return 0.0, 0.0
+    held = separation(human[below], body_points(robot, points, q[below - 1])[0])
+    robot_fault = separations[below] < held - 1e-9
+    return float(robot_fault.sum()) / HUMAN_HZ, float((~robot_fault).sum()) / HUMAN_HZ

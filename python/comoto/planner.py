@@ -114,6 +114,7 @@ class Planner:
     def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
                  acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm",
                  max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None, time_limit=None):
+        self._params = {k: v for k, v in locals().items() if k not in ("self", "robot")}
         for name, value in (("timesteps", timesteps), ("collision_substeps", collision_substeps)):
             # The core checks the range; this keeps a negative or huge value from the conversion's OverflowError.
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 0 <= value < 2**32:
@@ -146,6 +147,14 @@ class Planner:
         """The limits in force, as keyword arguments of :meth:`Trajectory.check_limits`."""
         self._core = _core.Planner(robot._core, self.timesteps, self.dt, list(map(float, lower)), list(map(float, upper)), velocity,
                                    acceleration, float(d_safe), int(collision_substeps), legibility, visibility_scale, sco)
+
+    def with_settings(self, **changes):
+        """A planner for the same robot with the settings of this one, except ``changes`` (any
+        argument of the constructor), such as another horizon or time limit."""
+        unknown = set(changes) - set(self._params)
+        if unknown:
+            raise InputError(f"with_settings: unknown settings {', '.join(sorted(unknown))}")
+        return Planner(self.robot, **{**self._params, **changes})
 
     @property
     def times(self):

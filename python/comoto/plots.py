@@ -46,8 +46,9 @@ def radar(path, scenario, summary):
     plt.close(fig)
 
 
-def separation(path, scenario, separations, dst_threshold=0.20):
-    """Separation distance over time, mean over the people (shaded: min to max), per approach."""
+def separation(path, scenario, separations, dst_threshold=0.20, floor=None):
+    """Separation distance over time, mean over the people (shaded: min to max), per approach;
+    with the protective ``floor`` of the closed loop if given."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     for approach in APPROACH_NAMES:
@@ -60,9 +61,35 @@ def separation(path, scenario, separations, dst_threshold=0.20):
         ax.plot(t, stack.mean(axis=0), label=APPROACH_NAMES[approach])
         ax.fill_between(t, stack.min(axis=0), stack.max(axis=0), alpha=0.12)
     ax.axhline(dst_threshold, color="grey", linestyle="--", linewidth=1, label="Dst threshold")
+    if floor is not None:
+        ax.axhline(floor, color="red", linestyle=":", linewidth=1, label="protective floor")
     ax.set_xlabel("time after the observation (s)")
     ax.set_ylabel("separation distance (m)")
     ax.set_title(scenario)
     ax.legend(fontsize=8)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def solve_times(path, scenario, trials, period):
+    """Every closed-loop step's solve time and whole step time (prediction and checks included)
+    over the run, every person, against the loop's period."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for approach, color in zip((a for a in APPROACH_NAMES if a.startswith("comoto-closed-loop")), ("C0", "C1", "C2")):
+        steps = [t["approaches"][approach]["steps"] for t in trials if approach in t["approaches"]]
+        if not steps:
+            continue
+        times = np.concatenate([s["time"] for s in steps])
+        solve = np.concatenate([s["solve_time"] for s in steps])
+        ax.scatter(times, 1e3 * np.concatenate([s["step_time"] for s in steps]), s=4, color=color, alpha=0.5,
+                   label=f"{APPROACH_NAMES[approach]}: step")
+        ax.scatter(times[solve > 0], 1e3 * solve[solve > 0], s=6, marker="x", color=color, alpha=0.5, label=f"{APPROACH_NAMES[approach]}: solve")
+    ax.axhline(1e3 * period, color="red", linestyle=":", linewidth=1, label="period")
+    ax.set_yscale("log")
+    ax.set_xlabel("time after the observation (s)")
+    ax.set_ylabel("wall-clock time (ms)")
+    ax.set_title(f"{scenario}: closed-loop steps (no solve where the loop held or kept its command)", fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

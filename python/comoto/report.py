@@ -6,28 +6,36 @@ import math
 
 from .stats import HIGHER_IS_BETTER
 
-APPROACH_NAMES = {"comoto": "CoMOTO", "nominal": "Nominal", "speed-adjusted": "Speed-Adj", "legible": "Legible", "dist-vis": "Dist+Vis"}
+APPROACH_NAMES = {"comoto": "CoMOTO", "nominal": "Nominal", "speed-adjusted": "Speed-Adj", "legible": "Legible", "dist-vis": "Dist+Vis",
+                  "comoto-closed-loop": "CoMOTO-CL", "comoto-closed-loop-constpos": "CL-constpos", "comoto-closed-loop-now": "CL-now"}
 COLUMNS = (("dst", "Dst %"), ("vis", "Vis %"), ("leg", "Leg"), ("leg_cc", "Leg (code)"), ("nom", "Nom (m)"),
            ("min_sep", "min sep (m)"), ("goal_reached", "goal"), ("peak_speed_ratio", "v/limit"), ("tracking_error_mm", "track (mm)"),
-           ("contact_time", "contact (s)"), ("peak_penetration_mm", "pen (mm)"), ("plan_time", "plan (ms)"))
+           ("contact_time", "contact (s)"), ("peak_penetration_mm", "pen (mm)"), ("protective_breaks", "floor (s)"),
+           ("person_intrusion_time", "intrusion (s)"), ("time_to_goal", "t goal (s)"), ("plan_time", "plan (ms)"),
+           ("solve_time_p50", "solve p50 (ms)"), ("solve_time_p99", "solve p99 (ms)"), ("deadline_misses", "misses"), ("replans", "replans"))
+#: Figures in seconds shown in milliseconds.
+_MILLISECONDS = ("plan_time", "solve_time_p50", "solve_time_p99")
+#: Figures that describe a run rather than rank the approaches.
+_UNRANKED = ("plan_time", "goal_reached", "peak_speed_ratio", "tracking_error_mm", "time_to_goal") + _MILLISECONDS + ("deadline_misses", "replans")
 
 
 def _cell(stat, metric):
     mean, sd = stat["mean"], stat["sd"]
     if mean is None or math.isnan(mean):
         return "n/a"
-    if metric == "plan_time":
+    if metric in _MILLISECONDS:
         return f"{mean * 1e3:.1f} ± {sd * 1e3:.1f}"
     if metric == "goal_reached":
         return f"{mean * 100:.0f} %"
-    digits = {"min_sep": 3, "peak_speed_ratio": 2, "contact_time": 2}.get(metric, 1)
+    digits = {"min_sep": 3, "peak_speed_ratio": 2, "contact_time": 2, "protective_breaks": 2, "person_intrusion_time": 2, "time_to_goal": 2,
+              "deadline_misses": 0, "replans": 0}.get(metric, 1)
     return f"{mean:.{digits}f} ± {sd:.{digits}f}"
 
 
 def _best(summary, scenario, metric):
     """The approaches with the best mean (all of them when tied)."""
     means = {a: m[metric]["mean"] for a, m in summary[scenario].items() if metric in m and not math.isnan(m[metric]["mean"])}
-    if not means or metric in ("plan_time", "goal_reached", "peak_speed_ratio", "tracking_error_mm"):
+    if not means or metric in _UNRANKED:
         return set()
     best = (max if metric in HIGHER_IS_BETTER else min)(means.values())
     tied = {a for a, v in means.items() if abs(v - best) <= 1e-9 * max(1.0, abs(best))}
@@ -59,7 +67,7 @@ def rows(summary, stats):
 def terminal(summary, stats, bold=True):
     table = rows(summary, stats)
     header = ["scenario", "approach"] + [name for _, name in COLUMNS]
-    widths = [max(len(h), *(len(r[i]) if i < 2 else len(r[2][i - 2][0]) for r in table)) for i, h in enumerate(header)]
+    widths = [max([len(h)] + [len(r[i]) if i < 2 else len(r[2][i - 2][0]) for r in table]) for i, h in enumerate(header)]
     lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths))]
     last = None
     for scenario, approach, cells in table:

@@ -16,6 +16,10 @@ SCENARIO_DIR = Path(__file__).parent / "data" / "scenarios"
 #: The scenarios of the paper, in its table's order.
 PAPER_SCENARIOS = ("stationary", "reaching-far", "reaching-near")
 APPROACHES = ("comoto", "nominal", "speed-adjusted", "legible", "dist-vis")
+#: Receding-horizon CoMOTO (``comoto evaluate --closed-loop``) with each predictor: the GMM, the
+#: person held where last seen (with the residual covariance of that guess), and the current frame
+#: alone.
+CLOSED_LOOP_APPROACHES = ("comoto-closed-loop", "comoto-closed-loop-constpos", "comoto-closed-loop-now")
 #: Limits a scenario plans with: the real arm's (the description's position and velocity limits,
 #: from an in-limit start), or the paper's (+-2 pi, no velocity limit, from the paper's start).
 LIMITS = ("urdf", "paper")
@@ -24,7 +28,8 @@ LIMITS = ("urdf", "paper")
 #: matters more to the person than its roll.
 START_ORIENTATION_WEIGHT = 0.1
 METRICS = ("dst", "vis", "leg", "leg_cc", "nom", "nom_sq", "min_sep", "goal_reached", "peak_speed_ratio", "tracking_error_mm",
-           "contact_time", "peak_penetration_mm", "plan_time")
+           "contact_time", "peak_penetration_mm", "plan_time", "time_to_goal", "solve_time_p50", "solve_time_p99", "deadline_misses", "replans",
+           "protective_breaks", "person_intrusion_time")
 
 
 class ScenarioError(InputError):
@@ -115,8 +120,8 @@ class Scenario:
         if limits not in LIMITS:
             raise ScenarioError(f"scenario '{path}': field 'limits' must be one of {', '.join(LIMITS)}, got {limits!r}")
         selections = {}
-        for name, known in (("approaches", APPROACHES), ("metrics", METRICS)):
-            chosen = tuple(data.get(name, known))
+        for name, default, known in (("approaches", APPROACHES, APPROACHES + CLOSED_LOOP_APPROACHES), ("metrics", METRICS, METRICS)):
+            chosen = tuple(data.get(name, default))
             unknown = [c for c in chosen if c not in known]
             if unknown:
                 raise ScenarioError(f"scenario '{path}': unknown {name[:-1]} '{unknown[0]}' (known: {', '.join(known)})")

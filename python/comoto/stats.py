@@ -10,7 +10,7 @@ from statsmodels.stats.anova import AnovaRM
 from statsmodels.stats.multicomp import pairwise_tukeyhsd
 
 #: Metrics where more is better; the rest (nom, nom_sq, plan_time) are better lower.
-HIGHER_IS_BETTER = {"dst", "vis", "leg", "leg_cc", "min_sep", "goal_reached"}
+HIGHER_IS_BETTER = {"dst", "vis", "leg", "leg_cc", "min_sep", "goal_reached", "replans"}
 TESTED = ("dst", "vis", "leg", "leg_cc", "nom")
 
 
@@ -20,7 +20,7 @@ def summarize(trials):
     for trial in trials:
         for approach, values in trial["approaches"].items():
             for metric, value in values.items():
-                if metric != "status":
+                if metric not in ("status", "steps"):
                     grouped.setdefault(trial["scenario"], {}).setdefault(approach, {}).setdefault(metric, []).append(value)
     return {s: {a: {m: {"mean": float(np.nanmean(v)) if not np.all(np.isnan(v)) else float("nan"),
                         "sd": float(np.nanstd(v)) if not np.all(np.isnan(v)) else float("nan"), "values": v}

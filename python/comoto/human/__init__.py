@@ -1,15 +1,16 @@
 """Human motion: recorded and synthetic right-arm reaches, the CoMOTO skeleton, and the two-layer
-Gaussian-mixture predictor. Units: metres, seconds; recorded motion is 100 Hz."""
+Gaussian-mixture predictor, and the constant-position reference it must beat. Units: metres, seconds; recorded motion is 100 Hz."""
 
 from ._evaluation import evaluate_predictor
 from ._gmr import gmr
 from ._motion import ARM_JOINTS, RATE_HZ, STILL_FRAMES, Motion
 from ._predictor import ReachPredictor
+from ._reference import ConstantPosition
 from ._recorded import BASE_URL, DataError, Problem, fetch_recorded, get_data_home, load_recorded
 from ._skeleton import DEFAULT_OFFSETS, Skeleton
 from ._synthetic import synthetic
 
 __all__ = [
-    "ARM_JOINTS", "RATE_HZ", "STILL_FRAMES", "Motion", "ReachPredictor", "gmr", "BASE_URL", "DataError", "Problem",
+    "ARM_JOINTS", "RATE_HZ", "STILL_FRAMES", "Motion", "ReachPredictor", "ConstantPosition", "gmr", "BASE_URL", "DataError", "Problem",
     "fetch_recorded", "get_data_home", "load_recorded", "DEFAULT_OFFSETS", "Skeleton", "synthetic", "evaluate_predictor",
 ]

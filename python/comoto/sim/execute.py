@@ -82,6 +82,116 @@ def _limb_poses(skeleton):
     return (a + b) / 2, quat / np.linalg.norm(quat, axis=1, keepdims=True)
 
 
+class Simulation:
+    """The robot and the person in MuJoCo, advanced command by command: what a closed loop
+    drives. :func:`execute` runs one trajectory through it.
+
+    Parameters
+    ----------
+    robot : Robot
+    q0 : (dof,) array
+        The robot's configuration at ``t0``, at rest.
+    person : (K, 11, 3) array, optional
+        The person's skeletons in the robot's base frame at ``person_hz`` from ``t0``, held at the
+        last. Their limbs are capsules (the separation metric's radii) that MuJoCo checks for
+        contact with the robot without pushing it.
+    t0 : float
+        The simulation's start time (s).
+    """
+
+    def __init__(self, robot, q0, person=None, person_hz=100.0, t0=0.0):
+        import mujoco
+
+        if person is not None:
+            person = np.asarray(person, dtype=float)
+            if person.ndim != 3 or person.shape[1:] != (11, 3) or not np.all(np.isfinite(person)):
+                raise InputError(f"person: expected finite skeletons (K, 11, 3), got shape {person.shape}")
+        self._mujoco, self.robot, self.person, self.t0 = mujoco, robot, person, float(t0)
+        self.model, names = build(robot, None if person is None else limb_lengths(person))
+        self.data = mujoco.MjData(self.model)
+        joints = [names["joints"][n] for n in robot.joint_names]
+        self._qadr, self._dadr = self.model.jnt_qposadr[joints], self.model.jnt_dofadr[joints]
+        self._actuators = [self.model.actuator(n).id for n in robot.joint_names]
+        self._mocap = [self.model.body(n).mocapid[0] for n in names["person"]]
+        self._person_geoms = {self.model.body(n).id: n.removeprefix("person_") for n in names["person"]}
+        self._tip = names["tip"]
+        self._tool_body = self.model.body(self._tip).id
+        self._per_frame = int(round(1.0 / (person_hz * TIMESTEP)))
+        self._points = robot.cost_points()
+        self._mass = np.zeros((self.model.nv, self.model.nv))
+        self.data.qpos[self._qadr] = q0
+        self._k = 0  # physics steps taken
+        self._fraction = 1.0
+        self._records = {"positions": [], "velocities": [], "commanded": [], "tool": []}
+        self.contacts = []
+
+    @property
+    def time(self):
+        return self.t0 + self._k * TIMESTEP
+
+    @property
+    def state(self):
+        """Joint positions and velocities now."""
+        return self.data.qpos[self._qadr].copy(), self.data.qvel[self._dadr].copy()
+
+    def run(self, trajectory, until, speed=None, progress=None):
+        """Track ``trajectory`` (absolute times) up to time ``until``. With a speed law ``d ->
+        fraction of full speed`` of the separation ``d`` (m, the metric's sphere model) between the
+        executed arm and the person, evaluated with every person frame, the command advances along
+        ``trajectory`` at that fraction of its own pace from ``progress`` (its time where it is
+        now); the progress reached is returned."""
+        mujoco, model, data = self._mujoco, self.model, self.data
+        if speed is not None and self.person is None:
+            raise InputError("speed: a speed law needs the person")
+        n_steps = max(int(round((until - self.time) / TIMESTEP)), 0)
+        times = self.time + np.arange(n_steps) * TIMESTEP
+        end = trajectory.times[-1]
+        if speed is None:
+            reference = trajectory(times), trajectory(times, 1), trajectory(times, 2)
+        progress = self.time if progress is None else progress
+        robot_dofs = np.ix_(self._dadr, self._dadr)
+        for i in range(n_steps):
+            if self.person is not None and self._k % self._per_frame == 0:
+                skeleton = self.person[min(self._k // self._per_frame, len(self.person) - 1)]
+                data.mocap_pos[self._mocap], data.mocap_quat[self._mocap] = _limb_poses(skeleton)
+                if speed is not None:
+                    body, _ = metrics.body_points(self.robot, self._points, data.qpos[self._qadr][None])
+                    self._fraction = float(speed(float(metrics.separation(skeleton[None], body)[0])))
+            if speed is None:
+                q_ref, qd_ref, qdd_ref = (r[i] for r in reference)
+            else:
+                q_ref, qd_ref, qdd_ref = trajectory.state(progress)
+                rate = self._fraction if progress < end else 0.0
+                qd_ref, qdd_ref = qd_ref * rate, qdd_ref * rate**2
+                progress = min(progress + rate * TIMESTEP, end)
+            q, qd = data.qpos[self._qadr], data.qvel[self._dadr]
+            mujoco.mj_step1(model, data)
+            self._record(q, qd, q_ref)
+            mujoco.mj_fullM(model, data, self._mass)
+            data.ctrl[self._actuators] = self._mass[robot_dofs] @ (qdd_ref + KP * (q_ref - q) + KD * (qd_ref - qd)) + data.qfrc_bias[self._dadr]
+            mujoco.mj_step2(model, data)
+            self._k += 1
+        return progress
+
+    def _record(self, q, qd, q_ref):
+        data, model = self.data, self.model
+        for key, value in (("positions", q), ("velocities", qd), ("commanded", q_ref), ("tool", data.xpos[self._tool_body])):
+            self._records[key].append(np.array(value))  # MuJoCo's own kinematics of q, which agree with comoto's
+        if data.ncon:  # robot geoms touch only the person's
+            deepest = int(np.argmin(data.contact.dist))
+            a, b = model.geom_bodyid[data.contact.geom[deepest]]
+            link, limb = (a, b) if b in self._person_geoms else (b, a)
+            self.contacts.append(Contact(self.time, model.body(int(link)).name, self._person_geoms[limb], float(-data.contact.dist[deepest])))
+
+    def execution(self, goal):
+        """What was executed so far, with its settling time at ``goal``: an :class:`Execution`."""
+        records = {k: np.array(v) for k, v in self._records.items()}
+        times = self.t0 + np.arange(len(records["positions"])) * TIMESTEP
+        tool_ref = np.array([self.robot.fk(q, self._tip)[:3, 3] for q in records["commanded"]])
+        return Execution(times, records["positions"], records["velocities"], records["commanded"], np.linalg.norm(records["tool"] - tool_ref, axis=1),
+                         tuple(self.contacts), tuple(self.robot.joint_names), metrics.settling_time(times, records["positions"], goal))
+
+
 def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, speed=None):
     """Execute ``trajectory`` on ``robot`` in MuJoCo and return the :class:`Execution`.
 
@@ -97,86 +207,24 @@ def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, spee
         joint and the time).
     person : (K, 11, 3) array, optional
         The person's skeletons in the robot's base frame at ``person_hz``, from the trajectory's
-        start; held at the last. Their limbs are capsules (the separation metric's radii) that
-        MuJoCo checks for contact with the robot without pushing it.
+        start (see :class:`Simulation`).
     duration : float, optional
         Seconds to simulate; the trajectory's duration by default.
     speed : callable, optional
-        A speed law ``d -> fraction of full speed`` of the separation ``d`` (m, the metric's sphere
-        model) between the executed arm and the person, evaluated at ``person_hz``: the command
-        advances along ``trajectory`` at that fraction of its own pace (Speed-Adjusted).
+        A speed law ``d -> fraction of full speed`` of the separation (:meth:`Simulation.run`):
+        Speed-Adjusted.
     """
-    import mujoco
-
     if not isinstance(trajectory, Trajectory):
         raise InputError(f"trajectory: expected comoto.Trajectory, got {type(trajectory).__name__}")
     if list(trajectory.joint_names) != robot.joint_names:
         raise InputError(f"trajectory: joints {list(trajectory.joint_names)} are not the robot's {robot.joint_names}")
     trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
-    if person is not None:
-        person = np.asarray(person, dtype=float)
-        if person.ndim != 3 or person.shape[1:] != (11, 3) or not np.all(np.isfinite(person)):
-            raise InputError(f"person: expected finite skeletons (K, 11, 3), got shape {person.shape}")
     if speed is not None and person is None:
         raise InputError("speed: a speed law needs the person")
     duration = trajectory.duration if duration is None else float(duration)
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration: expected a positive number of seconds, got {duration!r}")
-
-    model, names = build(robot, None if person is None else limb_lengths(person))
-    data = mujoco.MjData(model)
-    joints = [names["joints"][n] for n in robot.joint_names]
-    qadr, dadr = model.jnt_qposadr[joints], model.jnt_dofadr[joints]
-    actuators = [model.actuator(n).id for n in robot.joint_names]
-    mocap = [model.body(n).mocapid[0] for n in names["person"]]
-    person_geoms = {model.body(n).id: n.removeprefix("person_") for n in names["person"]}
-    tip = names["tip"]
-
-    n_steps = int(round(duration / TIMESTEP))
-    t0, end = trajectory.times[0], trajectory.times[-1]
-    times = t0 + np.arange(n_steps + 1) * TIMESTEP
-    if speed is None:
-        reference = trajectory(times), trajectory(times, 1), trajectory(times, 2)
-    per_frame = int(round(1.0 / (person_hz * TIMESTEP)))
-    points = robot.cost_points()
-
-    data.qpos[qadr] = trajectory(t0)
-    mass = np.zeros((model.nv, model.nv))
-    robot_dofs = np.ix_(dadr, dadr)
-    positions, velocities, commanded = (np.zeros((n_steps + 1, robot.dof)) for _ in range(3))
-    tool = np.zeros((n_steps + 1, 3))
-    tool_body = model.body(tip).id
-    contacts = []
-    progress, fraction = t0, 1.0
-    for k in range(n_steps + 1):
-        if person is not None and k % per_frame == 0:
-            skeleton = person[min(k // per_frame, len(person) - 1)]
-            data.mocap_pos[mocap], data.mocap_quat[mocap] = _limb_poses(skeleton)
-            if speed is not None:
-                body, _ = metrics.body_points(robot, points, data.qpos[qadr][None])
-                fraction = float(speed(float(metrics.separation(skeleton[None], body)[0])))
-        if speed is None:
-            q_ref, qd_ref, qdd_ref = (r[k] for r in reference)
-        else:
-            q_ref, qd_ref, qdd_ref = trajectory.state(progress)
-            rate = fraction if progress < end else 0.0
-            qd_ref, qdd_ref = qd_ref * rate, qdd_ref * rate**2
-            progress = min(progress + rate * TIMESTEP, end)
-        q, qd = data.qpos[qadr], data.qvel[dadr]
-        positions[k], velocities[k], commanded[k] = q, qd, q_ref
-        mujoco.mj_step1(model, data)
-        tool[k] = data.xpos[tool_body]  # MuJoCo's own kinematics of q, which agree with comoto's
-        if data.ncon:  # robot geoms touch only the person's
-            deepest = int(np.argmin(data.contact.dist))
-            a, b = model.geom_bodyid[data.contact.geom[deepest]]
-            link, limb = (a, b) if b in person_geoms else (b, a)
-            contacts.append(Contact(float(times[k]), model.body(int(link)).name, person_geoms[limb], float(-data.contact.dist[deepest])))
-        mujoco.mj_fullM(model, data, mass)
-        m = mass[robot_dofs]
-        data.ctrl[actuators] = m @ (qdd_ref + KP * (q_ref - q) + KD * (qd_ref - qd)) + data.qfrc_bias[dadr]
-        mujoco.mj_step2(model, data)
-
-    tool_ref = np.array([robot.fk(q, tip)[:3, 3] for q in commanded])
-    goal_time = metrics.settling_time(times, positions, trajectory.positions[-1])
-    return Execution(times, positions, velocities, commanded, np.linalg.norm(tool - tool_ref, axis=1), tuple(contacts),
-                     tuple(robot.joint_names), goal_time)
+    t0 = trajectory.times[0]
+    simulation = Simulation(robot, trajectory(t0), person, person_hz, t0)
+    simulation.run(trajectory, t0 + duration + TIMESTEP, speed)  # a record at t0 + duration too
+    return simulation.execution(trajectory.positions[-1])

@@ -1,0 +1,160 @@
+"""Receding-horizon CoMOTO: what it plans against a person who stays away, steps in, or is
+tracked from another thread, and what it refuses."""
+
+import threading
+
+import numpy as np
+import pytest
+
+import comoto
+from comoto import metrics
+from comoto.human import ConstantPosition, synthetic
+from comoto import RecedingHorizon
+from comoto.scenarios import paper_scenarios
+from comoto.sim import run_closed_loop
+from conftest import Q_FAR
+
+START = paper_scenarios()[1].start
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return comoto.Robot.iiwa14()
+
+
+@pytest.fixture(scope="module")
+def predictor():
+    return ConstantPosition().fit(synthetic(20, seed=0))
+
+
+def arm_at(palm, shoulder=(1.2, 0.9, 0.6)):
+    """A tracker frame (base frame): the right arm from ``shoulder`` pointing at ``palm``."""
+    shoulder, palm = np.asarray(shoulder, dtype=float), np.asarray(palm, dtype=float)
+    return np.concatenate([shoulder + (palm - shoulder) * s for s in (0.0, 0.45, 0.85, 1.0)])
+
+
+def loop_for(robot, predictor, **kwargs):
+    planner = comoto.Planner(robot, weights=comoto.Weights(visibility=None, legibility=None))
+    return RecedingHorizon(planner, predictor, Q_FAR, **kwargs)
+
+
+def frames_of(palms, t0=-1.0, hz=100.0, shoulder=(1.2, 0.9, 0.6)):
+    """Times and frames of an arm whose palm goes through ``palms`` (one per frame from ``t0``)."""
+    return t0 + np.arange(len(palms)) / hz, np.array([arm_at(p, shoulder) for p in palms])
+
+
+def test_a_person_far_away_gives_the_one_shot_plan(robot, predictor):
+    # So far that the distance term is nothing beside the others.
+    far = [(100.0, 100.0, 0.5)] * 700
+    times, frames = frames_of(far, shoulder=(100.3, 100.3, 0.8))
+    loop = loop_for(robot, predictor)
+    run = run_closed_loop(loop, START, times, frames, duration=2.5, execution="kinematic")
+    assert all(c.status in ("Converged", "Kept", "Arrived") or c.status.startswith("Kept(") for c in run.commands)
+    assert not any(c.held for c in run.commands)
+    one_shot = loop.planner.plan(START, Q_FAR, predictor.predict(frames[:100], 20, 0.1), nominal=None)
+    assert one_shot.success
+    t = np.arange(0.0, 2.0, 0.01)
+    executed, planned = run.trajectory()(t), one_shot.trajectory(t)
+    # The tool takes the one-shot path to within a centimetre; the joints differ only in what the
+    # 7-joint arm can change without moving its tool, which smoothness alone decides.
+    tool = [[robot.fk(q, "tool0")[:3, 3] for q in qs] for qs in (executed, planned)]
+    assert np.linalg.norm(np.subtract(*tool), axis=1).max() < 0.01
+    assert np.abs(executed - planned).max() < 0.2
+    np.testing.assert_allclose(executed[-1], Q_FAR, atol=1e-6)
+    assert run.commands[-1].status == "Arrived"
+    assert run.commands[-1].goal_time == pytest.approx(1.9)
+
+
+def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the_floor(robot, predictor):
+    loop = loop_for(robot, predictor)
+    nominal = loop.planner.nominal(START, Q_FAR).trajectory
+    # The palm starts far and, from 0.3 s on, moves in 0.2 s to where the nominal's tool is at 1.2 s.
+    in_path = robot.fk(nominal(1.2), "tool0")[:3, 3]
+    far = np.array([1.2, 1.4, 0.5])
+    s = np.clip((np.arange(-100, 600) / 100 - 0.3) / 0.2, 0, 1)[:, None]
+    palms = far + (in_path - far) * s
+    times, frames = frames_of(palms)
+    person = np.array([comoto.human.Skeleton().extend_means(f.reshape(1, 4, 3))[0] for f in frames[100:]])
+    run = run_closed_loop(loop, START, times, frames, person=person, duration=5.0, execution="kinematic")
+    assert any(c.held for c in run.commands)
+    q = run.trajectory()(np.arange(len(person)) / 100)
+    separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
+    robot_time, _ = metrics.protective_breaks(robot, robot.cost_points(), q, person, separations)
+    assert robot_time == 0.0
+    # The one-shot nominal goes through the person.
+    q_nominal = nominal(np.arange(len(person)) / 100)
+    nominal_separation = metrics.trajectory_metrics(robot, robot.cost_points(), q_nominal, person, np.zeros(3))[1]
+    assert nominal_separation.min() < metrics.PROTECTIVE_DISTANCE_M < separations.min()
+    # Every command keeps the arm's limits; the arrival moved later by the time held.
+    for command in run.commands:
+        command.trajectory.check_limits(robot.lower_limits - 1e-4, robot.upper_limits + 1e-4, robot.velocity_limits)
+    assert run.commands[-1].goal_time > 1.9
+
+
+def test_observe_and_step_from_two_threads(robot, predictor):
+    loop = loop_for(robot, predictor)
+    for k in range(100):
+        loop.observe(-1.0 + k / 100, arm_at((2.0, 2.0, 0.5)))
+    errors, ticks = [], 1000
+
+    def track():
+        try:
+            for k in range(ticks):
+                loop.observe(k / 100, arm_at((2.0, 2.0 - k / 1000, 0.5)))
+        except Exception as error:  # reported below
+            errors.append(error)
+
+    tracker = threading.Thread(target=track)
+    tracker.start()
+    q, qd, commands = START, None, []
+    for k in range(ticks):
+        command = loop.step(k / 100 - 0.005, q, qd)
+        q, qd, _ = command.trajectory.state(k / 100 + 0.005)
+        commands.append(command)
+    tracker.join()
+    assert not errors
+    assert len(commands) == ticks and all(np.isfinite(c.min_separation) for c in commands)
+    np.testing.assert_allclose(q, Q_FAR, atol=1e-6)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda loop: loop.observe(-0.5, arm_at((2, 2, 0.5))), "not after the last observed frame"),
+    (lambda loop: loop.observe(0.1, np.full(12, np.nan)), "NaN"),
+    (lambda loop: loop.observe(0.1, np.zeros(9)), r"shape \(12,\)"),
+    (lambda loop: loop.observe(float("nan"), arm_at((2, 2, 0.5))), "finite number of seconds"),
+    (lambda loop: loop.step(0.0, START), "before the last step"),
+    (lambda loop: loop.step(0.2, START + np.array([0, 0, 0, -1.0, 0, 0, 0])), "outside its limits"),
+    (lambda loop: loop.step(0.2, START, np.full(7, 10.0)), "beyond its velocity limit"),
+    (lambda loop: loop.step(0.2, START[:6]), r"shape \(7,\)"),
+])
+def test_bad_input_raises_and_leaves_the_loop_as_it_was(robot, predictor, call, message):
+    loop = loop_for(robot, predictor)
+    for k in range(100):
+        loop.observe(-1.0 + k / 100, arm_at((2.0, 2.0, 0.5)))
+    loop.step(0.05, START)
+    before = loop.step(0.1, START)
+    with pytest.raises(comoto.InputError, match=message):
+        call(loop)
+    # Nothing changed: the next step goes on from the last good one.
+    after = loop.step(0.15, *before.trajectory.state(0.15)[:2])
+    assert after.goal_time == pytest.approx(before.goal_time)
+
+
+def test_step_before_any_frame_asks_for_one(robot, predictor):
+    with pytest.raises(comoto.InputError, match="observe the person"):
+        loop_for(robot, predictor).step(0.0, START)
+
+
+def test_constant_position_covariance_grows_with_the_horizon_and_matches_its_residuals():
+    # A motion at constant velocity v: holding its frame is wrong by v * h after h seconds.
+    v = np.array([0.3, 0.0, 0.0])
+    frames = np.tile(np.arange(300)[:, None] / 100 * v, 4)
+    fitted = ConstantPosition(max_horizon_s=1.0, window_step=1).fit([comoto.human.Motion("line", frames)])
+    predicted = fitted.predict(frames[:50], horizon=6, dt=0.2)
+    palm_x = predicted.covariances[:, 3, 0, 0]
+    np.testing.assert_allclose(palm_x, (v[0] * np.arange(6) * 0.2) ** 2 + 1e-6, rtol=1e-9)
+    np.testing.assert_allclose(predicted.means[:, 3], np.repeat(frames[49, 9:][None], 6, axis=0))
+    now = ConstantPosition("current", max_horizon_s=1.0, window_step=1).fit([comoto.human.Motion("line", frames)])
+    np.testing.assert_allclose(now.predict(frames[:50], 6, 0.2).covariances[:, 3, 0, 0], (v[0] * 0.1) ** 2 + 1e-6, rtol=1e-9)
+    with pytest.raises(comoto.InputError, match="covariance"):
+        ConstantPosition("maybe").fit([comoto.human.Motion("line", frames)])
