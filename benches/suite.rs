@@ -5,7 +5,8 @@
 //! person reaching across the robot's path, shifted by up to 15 cm. Prints the median, p95 and max
 //! solve time (the median of 3 runs of each problem), iterations, subproblems, the share of time
 //! in Clarabel and of problems converged. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <=
-//! 15 ms; at T = 100: median <= 20 ms. The Python runner `benches/suite.py` adds predicted people,
+//! 15 ms; at T = 100: median <= 20 ms. Then one receding-horizon tick after each T = 20 plan
+//! ([`replans`]). The Python runner `benches/suite.py` adds predicted people,
 //! obstacles and a tight-tolerance quality reference.
 //! Run: `cargo bench --bench suite`.
 
@@ -14,7 +15,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{Rng, reaching_person};
+use common::{Rng, reaching_person_at};
 use comoto_core::{HumanPrediction, Limits, Planner, PlannerSettings, Robot, Scene, Weights};
 use nalgebra::Vector3;
 
@@ -22,11 +23,13 @@ struct Problem {
     start: Vec<f64>,
     goal: Vec<f64>,
     scene: Scene,
+    offset: Vector3<f64>,
 }
 
-/// `reaching_person` moved by `offset`.
-fn shifted_person(n: usize, offset: Vector3<f64>) -> HumanPrediction {
-    let person = reaching_person(n);
+/// `reaching_person` at `times` over a horizon of `horizon_s`, moved by `offset`.
+fn shifted_person(times: &[f64], horizon_s: f64, offset: Vector3<f64>) -> HumanPrediction {
+    let n = times.len();
+    let person = reaching_person_at(times, horizon_s);
     let joints = person.n_joints();
     let means = (0..n * joints).map(|k| person.mean(k / joints, k % joints) + offset).collect();
     let covariances = (0..n * joints).map(|k| *person.covariance(k / joints, k % joints)).collect();
@@ -54,19 +57,74 @@ fn suite(planner: &Planner, count: usize, seed: u64) -> Vec<Problem> {
         }
         let offset = Vector3::new(rng.range(-0.15, 0.15), rng.range(-0.15, 0.15), rng.range(-0.15, 0.15));
         let nominal = planner.nominal(start.clone(), goal.clone(), &[]).unwrap();
+        let times: Vec<f64> = (0..n).map(|k| k as f64 * 0.1).collect();
         let scene = Scene {
-            human: Arc::new(shifted_person(n, offset)),
+            human: Arc::new(shifted_person(&times, n as f64 * 0.1, offset)),
             target_object: Vector3::new(0.5, 0.2, 0.08),
             candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
             nominal: nominal.trajectory,
         };
-        problems.push(Problem { start, goal, scene });
+        problems.push(Problem { start, goal, scene, offset });
     }
     problems
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((p / 100.0) * (sorted.len() - 1) as f64).round() as usize]
+}
+
+/// One tick of a receding-horizon loop at 20 Hz after each problem's plan: the robot 50 ms along
+/// it and moving, the horizon 50 ms shorter (waypoints about as far apart, the goal at the same
+/// time), the person re-predicted 1 cm from where they were; solved cold (from the nominal) and
+/// warm (from the plan moved on by 50 ms, as `comoto.RecedingHorizon` does). Target: warm median
+/// <= 1 ms. rt-comoto, the CoMOTO authors' real-time follow-up, takes 318 ms per solve.
+fn replans(robot: &Arc<Robot>, planner: &Planner, problems: &[Problem]) {
+    const PERIOD: f64 = 0.05;
+    let (n, dt, dof) = (planner.settings().n_timesteps, planner.settings().dt_s, robot.dof());
+    let remaining = (n - 1) as f64 * dt - PERIOD;
+    let m = ((remaining / dt - 1e-9).ceil() as usize + 1).min(n);
+    let step = remaining / (m - 1) as f64;
+    let next = Planner::new(robot.clone(), PlannerSettings { n_timesteps: m, dt_s: step, ..Default::default() }).unwrap();
+    let times: Vec<f64> = (0..m).map(|k| PERIOD + k as f64 * step).collect();
+    let rest = vec![0.0; dof];
+    let (mut cold, mut warm, mut cold_iterations, mut warm_iterations, mut warm_converged) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), 0);
+    for p in problems {
+        let plan = planner.plan(p.start.clone(), p.goal.clone(), &p.scene, &Weights::default(), &[]).unwrap();
+        let (state, velocity) = comoto_core::spline::sample(&plan.trajectory, dof, dt, &rest, &[PERIOD]);
+        let (initial, _) = comoto_core::spline::sample(&plan.trajectory, dof, dt, &rest, &times);
+        let (nominal, _) = comoto_core::spline::sample(&p.scene.nominal, dof, dt, &rest, &times);
+        let scene = Scene {
+            human: Arc::new(shifted_person(&times, n as f64 * 0.1, p.offset + Vector3::new(0.01, 0.0, 0.0))),
+            target_object: p.scene.target_object,
+            candidate_goals: p.scene.candidate_goals.clone(),
+            nominal,
+        };
+        let solve = |from: &[f64]| {
+            let runs: Vec<_> = (0..3)
+                .map(|_| next.plan_from(state.clone(), Some(velocity.clone()), p.goal.clone(), &scene, &Weights::default(), &[], from).unwrap())
+                .collect();
+            let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s * 1e3).collect();
+            run_times.sort_by(f64::total_cmp);
+            (run_times[1], runs.into_iter().next().unwrap())
+        };
+        let (t_cold, r_cold) = solve(&scene.nominal);
+        let (t_warm, r_warm) = solve(&initial);
+        cold.push(t_cold);
+        warm.push(t_warm);
+        cold_iterations.push(r_cold.qp_solves as f64);
+        warm_iterations.push(r_warm.qp_solves as f64);
+        warm_converged += r_warm.status.is_success() as usize;
+    }
+    for v in [&mut cold, &mut warm, &mut cold_iterations, &mut warm_iterations] {
+        v.sort_by(f64::total_cmp);
+    }
+    let count = problems.len();
+    println!(
+        "replan 50 ms on (T = {m}), {count} problems: warm median {:.2} ms, p95 {:.2} ms, max {:.2} ms, {:.0} subproblems, {:.0} % converged; \
+         cold median {:.2} ms, {:.0} subproblems; rt-comoto's 318 ms is {:.0}x the warm median",
+        percentile(&warm, 50.0), percentile(&warm, 95.0), warm[count - 1], percentile(&warm_iterations, 50.0),
+        100.0 * warm_converged as f64 / count as f64, percentile(&cold, 50.0), percentile(&cold_iterations, 50.0), 318.0 / percentile(&warm, 50.0)
+    );
 }
 
 fn main() {
@@ -96,5 +154,8 @@ fn main() {
             percentile(&times, 50.0), percentile(&times, 95.0), times[times.len() - 1], percentile(&iterations, 50.0), percentile(&qps, 50.0),
             100.0 * qp_s / total_s, 100.0 * converged as f64 / count as f64
         );
+        if n == 20 {
+            replans(&robot, &planner, &problems);
+        }
     }
 }

@@ -165,8 +165,25 @@ impl Planner {
 
     /// The CoMOTO problem: the weighted terms of `weights` on `scene`, obstacles as constraints.
     pub fn comoto_problem(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle]) -> Result<Problem> {
+        self.comoto_problem_from(start, None, goal, scene, weights, obstacles)
+    }
+
+    /// [`Planner::comoto_problem`] for a robot moving at `start_velocity` as it starts (at rest,
+    /// with no start term in the smoothness cost, when `None`).
+    pub fn comoto_problem_from(
+        &self,
+        start: Vec<f64>,
+        start_velocity: Option<Vec<f64>>,
+        goal: Vec<f64>,
+        scene: &Scene,
+        weights: &Weights,
+        obstacles: &[Obstacle],
+    ) -> Result<Problem> {
         let s = &self.settings;
         let mut problem = self.base_problem(start, goal)?;
+        if let Some(velocity) = &start_velocity {
+            problem.set_start_velocity(velocity.clone())?;
+        }
         if scene.human.n_timesteps() != s.n_timesteps {
             return Err(Error::argument("human", format!("has {} timesteps, the planner {}", scene.human.n_timesteps(), s.n_timesteps)));
         }
@@ -187,7 +204,8 @@ impl Planner {
         }
         add(weights.legibility, Box::new(Legibility::new(s.legibility, goal_ee, &scene.candidate_goals)))?;
         add(weights.nominal, Box::new(Nominal::new(nominal.waypoints.iter().map(|w| w.ee).collect())))?;
-        add(weights.smoothness, Box::new(Smoothness))?;
+        let smoothness = start_velocity.map_or_else(Smoothness::default, |v| Smoothness::with_start_velocity(&v, s.dt_s));
+        add(weights.smoothness, Box::new(smoothness))?;
         add(weights.path_length, Box::new(PathLength))?;
         add(weights.joint_velocity, Box::new(JointVelocity))?;
         self.add_obstacles(&mut problem, obstacles);
@@ -218,10 +236,7 @@ impl Planner {
         obstacles: &[Obstacle],
         initial: &[f64],
     ) -> Result<ScoResult> {
-        let mut problem = self.comoto_problem(start, goal, scene, weights, obstacles)?;
-        if let Some(velocity) = start_velocity {
-            problem.set_start_velocity(velocity)?;
-        }
+        let problem = self.comoto_problem_from(start, start_velocity, goal, scene, weights, obstacles)?;
         solve(&problem, Some(initial), &self.settings.sco)
     }
 }

@@ -82,6 +82,39 @@ impl LimitViolation {
     }
 }
 
+/// The cubic of joint `j` on segment `k`: `q = c0 + c1 s + c2 s^2 + c3 s^3` for `s` in `[0, 1]`
+/// across the segment, from the waypoints `x` and knot velocities `v`.
+fn segment(x: &[f64], v: &[f64], dof: usize, dt: f64, k: usize, j: usize) -> [f64; 4] {
+    let (a, b) = (k * dof + j, (k + 1) * dof + j);
+    let delta = x[b] - x[a];
+    [x[a], dt * v[a], 3.0 * delta - 2.0 * dt * v[a] - dt * v[b], -2.0 * delta + dt * v[a] + dt * v[b]]
+}
+
+/// Positions and velocities of the spline through `x` at `times` (s from the first waypoint; held
+/// at rest at the goal after the last), each `len(times) x dof` row-major: a plan moved on by the
+/// time elapsed, to warm-start the next.
+pub fn sample(x: &[f64], dof: usize, dt: f64, start_velocity: &[f64], times: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let v = knot_velocities(x, dof, dt, start_velocity);
+    let n = x.len() / dof;
+    let (mut positions, mut velocities) = (Vec::with_capacity(times.len() * dof), Vec::with_capacity(times.len() * dof));
+    for &t in times {
+        if t >= (n - 1) as f64 * dt {
+            positions.extend_from_slice(&x[(n - 1) * dof..]);
+            velocities.extend(std::iter::repeat_n(0.0, dof));
+            continue;
+        }
+        let u = t.max(0.0) / dt;
+        let k = (u.floor() as usize).min(n - 2);
+        let s = u - k as f64;
+        for j in 0..dof {
+            let [c0, c1, c2, c3] = segment(x, &v, dof, dt, k, j);
+            positions.push(c0 + s * (c1 + s * (c2 + s * c3)));
+            velocities.push((c1 + s * (2.0 * c2 + s * 3.0 * c3)) / dt);
+        }
+    }
+    (positions, velocities)
+}
+
 /// Position limits hold to this (rad or m).
 pub const POSITION_TOLERANCE: f64 = 1e-9;
 /// Velocity and acceleration limits hold to this fraction.
@@ -94,12 +127,7 @@ pub fn limit_violation(x: &[f64], dof: usize, dt: f64, start_velocity: &[f64], l
     let n = x.len() / dof;
     for k in 0..n - 1 {
         for j in 0..dof {
-            let (a, b) = (k * dof + j, (k + 1) * dof + j);
-            // q(tau) = c0 + c1 tau + c2 tau^2 + c3 tau^3 on tau in [0, 1].
-            let delta = x[b] - x[a];
-            let (c0, c1) = (x[a], dt * v[a]);
-            let c2 = 3.0 * delta - 2.0 * dt * v[a] - dt * v[b];
-            let c3 = -2.0 * delta + dt * v[a] + dt * v[b];
+            let [c0, c1, c2, c3] = segment(x, &v, dof, dt, k, j);
             let position = |s: f64| c0 + s * (c1 + s * (c2 + s * c3));
             let velocity = |s: f64| (c1 + s * (2.0 * c2 + s * 3.0 * c3)) / dt;
             let acceleration = |s: f64| (2.0 * c2 + 6.0 * c3 * s) / (dt * dt);
@@ -153,6 +181,29 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Sampling goes through the waypoints with the knot velocities, its velocity is the
+    /// derivative of its position, and it holds the goal after the end.
+    #[test]
+    fn samples_follow_the_spline() {
+        let (dof, dt, start_velocity) = (2, 0.1, [0.4, -0.2]);
+        let x: Vec<f64> = (0..12).map(|k| ((k * 7 % 5) as f64 * 0.3).sin()).collect();
+        let knots: Vec<f64> = (0..6).map(|k| k as f64 * dt).collect();
+        let (q, v) = sample(&x, dof, dt, &start_velocity, &knots);
+        assert!(q.iter().zip(&x).all(|(a, b)| (a - b).abs() < 1e-12));
+        assert!(v.iter().zip(knot_velocities(&x, dof, dt, &start_velocity)).all(|(a, b)| (a - b).abs() < 1e-12));
+        let h = 1e-6;
+        for t in [0.013, 0.17, 0.33, 0.4999] {
+            let (q0, _) = sample(&x, dof, dt, &start_velocity, &[t - h]);
+            let (q1, _) = sample(&x, dof, dt, &start_velocity, &[t + h]);
+            let (_, v) = sample(&x, dof, dt, &start_velocity, &[t]);
+            for j in 0..dof {
+                assert!((v[j] - (q1[j] - q0[j]) / (2.0 * h)).abs() < 1e-6, "t = {t}, joint {j}");
+            }
+        }
+        let (q, v) = sample(&x, dof, dt, &start_velocity, &[0.9]);
+        assert_eq!((q.as_slice(), v.as_slice()), (&x[10..], [0.0, 0.0].as_slice()));
+    }
 
     /// The control points bound the segment they belong to, sampled densely, and the end
     /// accelerations are its second derivative there.

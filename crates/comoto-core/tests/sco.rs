@@ -45,7 +45,7 @@ fn smoothness_alone_gives_the_straight_line() {
     let mut rng = Rng::new(1);
     let (start, goal) = (rng.configuration(&robot), rng.configuration(&robot));
     let mut problem = Problem::new(robot.clone(), 20, 0.1, start, goal, Limits::positions_of(&robot)).unwrap();
-    problem.add_cost(1.0, Box::new(Smoothness)).unwrap();
+    problem.add_cost(1.0, Box::new(Smoothness::default())).unwrap();
     let line = problem.straight_line();
     // Start from a wiggly trajectory inside the limits.
     let initial: Vec<f64> = line.iter().enumerate().map(|(i, v)| v + 0.2 * ((i as f64) * 0.7).sin()).collect();
@@ -130,8 +130,8 @@ fn bad_problems_are_refused_naming_the_argument() {
     assert!(make(20, 0.1, vec![0.0; 6]).starts_with("start:"));
     assert!(make(20, 0.1, vec![0.0, 0.0, 0.0, -2.5, 0.0, 0.0, 0.0]).contains("outside the limits"));
     let mut problem = Problem::new(robot.clone(), 20, 0.1, vec![0.0; 7], vec![0.0; 7], limits.clone()).unwrap();
-    assert!(problem.add_cost(0.0, Box::new(Smoothness)).unwrap_err().to_string().starts_with("weights.smoothness:"));
-    assert!(problem.add_cost(-1.0, Box::new(Smoothness)).is_err());
+    assert!(problem.add_cost(0.0, Box::new(Smoothness::default())).unwrap_err().to_string().starts_with("weights.smoothness:"));
+    assert!(problem.add_cost(-1.0, Box::new(Smoothness::default())).is_err());
 }
 
 /// The largest speed along the spline through `x`, relative to the limits, from its samples 1 ms
@@ -247,7 +247,7 @@ fn a_motion_can_start_at_the_robot_s_velocity() {
     let robot = iiwa();
     let limits = Limits::of(&robot);
     let mut problem = Problem::new(robot.clone(), 20, 0.1, vec![0.0; 7], vec![0.5; 7], limits.clone()).unwrap();
-    problem.add_cost(1.0, Box::new(Smoothness)).unwrap();
+    problem.add_cost(1.0, Box::new(Smoothness::default())).unwrap();
     let moving = vec![-0.6, 0.4, -0.3, 0.2, 0.5, -0.5, 0.1];
     problem.set_start_velocity(moving.clone()).unwrap();
     let result = solve(&problem, None, &precise()).unwrap();

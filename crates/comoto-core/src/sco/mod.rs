@@ -190,13 +190,17 @@ fn limits_feasible(problem: &Problem, dt_s: f64, qp_max_iter: u32) -> bool {
 }
 
 /// The shortest duration (s) of a motion of `problem`'s waypoints that keeps its limits, to 0.1 %,
-/// by bisection on the time between waypoints; `None` if no duration up to 1000 times the
-/// problem's will do (position limits that cannot hold, say).
-fn shortest_duration(problem: &Problem, qp_max_iter: u32) -> Option<f64> {
+/// by bisection on the time between waypoints, and whether it is the shortest: when `out_of_time`
+/// stops the search, a feasible duration found so far. `None` if no duration up to 1000 times the
+/// problem's will do (position limits that cannot hold, say), or none was found in time.
+fn shortest_duration(problem: &Problem, qp_max_iter: u32, out_of_time: impl Fn() -> bool) -> Option<(f64, bool)> {
     let mut lower = problem.dt_s();
-    let mut upper = (0..10).map(|k| lower * 2f64.powi(k + 1)).find(|&dt| limits_feasible(problem, dt, qp_max_iter))?;
+    let mut upper = (0..10).map(|k| lower * 2f64.powi(k + 1)).take_while(|_| !out_of_time()).find(|&dt| limits_feasible(problem, dt, qp_max_iter))?;
     lower = lower.max(upper / 2.0);
     while upper - lower > 1e-3 * upper {
+        if out_of_time() {
+            return Some((upper * (problem.n_timesteps() - 1) as f64, false));
+        }
         let middle = 0.5 * (lower + upper);
         if limits_feasible(problem, middle, qp_max_iter) {
             upper = middle;
@@ -204,7 +208,7 @@ fn shortest_duration(problem: &Problem, qp_max_iter: u32) -> Option<f64> {
             lower = middle;
         }
     }
-    Some(upper * (problem.n_timesteps() - 1) as f64)
+    Some((upper * (problem.n_timesteps() - 1) as f64, true))
 }
 
 /// The result of a solve that never started.
@@ -242,8 +246,11 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
             QpOutcome::Step(step) => x.iter_mut().zip(&step).for_each(|(a, d)| *a += d),
             QpOutcome::Failed(_) => {
                 let duration = (n - 1) as f64 * problem.dt_s();
-                let reason = match shortest_duration(problem, settings.qp_max_iter) {
-                    Some(shortest) => format!("no motion within the limits reaches the goal in {duration:.3} s; the shortest takes {shortest:.3} s"),
+                let reached = format!("no motion within the limits reaches the goal in {duration:.3} s");
+                let reason = match shortest_duration(problem, settings.qp_max_iter, out_of_time) {
+                    Some((shortest, true)) => format!("{reached}; the shortest takes {shortest:.3} s"),
+                    Some((feasible, false)) => format!("{reached}; one takes {feasible:.3} s (the time limit stopped the search for the shortest)"),
+                    None if out_of_time() => format!("{reached}; the time limit stopped the search for a duration that does"),
                     None => "no motion within the limits reaches the goal, however long it takes".to_string(),
                 };
                 return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));

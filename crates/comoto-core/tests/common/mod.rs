@@ -56,12 +56,20 @@ pub fn paper_limits() -> comoto_core::Limits {
 /// from beside the table to (0.49, 0.26, 0.13) in the first second and stays; the rest of the
 /// body follows the CoMOTO skeleton's offsets. Covariances grow with time.
 pub fn reaching_person(n_timesteps: usize) -> comoto_core::HumanPrediction {
+    let times: Vec<f64> = (0..n_timesteps).map(|t| t as f64 * 0.1).collect();
+    reaching_person_at(&times, n_timesteps as f64 * 0.1)
+}
+
+/// [`reaching_person`] at `times` (s from the start of the reach), its variances growing by
+/// their value at the start over `growth_s`.
+pub fn reaching_person_at(times: &[f64], growth_s: f64) -> comoto_core::HumanPrediction {
     use nalgebra::{Matrix3, Vector3};
+    let n_timesteps = times.len();
     let shoulder = Vector3::new(0.83, 0.90, 0.77);
     let (palm_from, palm_to) = (Vector3::new(0.66, 0.78, 0.18), Vector3::new(0.49, 0.26, 0.13));
     let (mut means, mut covariances) = (Vec::new(), Vec::new());
-    for t in 0..n_timesteps {
-        let s = ((t as f64 * 0.1) / 1.0).min(1.0);
+    for &t in times {
+        let s = t.clamp(0.0, 1.0);
         let s = s * s * (3.0 - 2.0 * s);
         let palm = palm_from + (palm_to - palm_from) * s;
         let wrist = palm + (shoulder - palm) * 0.1;
@@ -74,7 +82,7 @@ pub fn reaching_person(n_timesteps: usize) -> comoto_core::HumanPrediction {
             shoulder, elbow, wrist, palm, neck, neck + Vector3::new(0.0, 0.0, 0.15), neck + Vector3::new(0.0, 0.0, -0.6),
             left_shoulder, left_elbow, left_wrist, left_wrist + Vector3::new(0.0, 0.0, -0.1),
         ]);
-        let variance = 1.5e-3 * (1.0 + 2.0 * t as f64 / n_timesteps as f64);
+        let variance = 1.5e-3 * (1.0 + 2.0 * t / growth_s);
         covariances.extend(std::iter::repeat_n(Matrix3::from_diagonal(&Vector3::new(variance, variance * 1.2, variance * 0.8)), 11));
     }
     let names = comoto_core::human::SKELETON_JOINTS.iter().map(|s| s.to_string()).collect();
