@@ -33,8 +33,8 @@ def arm_at(palm, shoulder=(1.2, 0.9, 0.6)):
     return np.concatenate([shoulder + (palm - shoulder) * s for s in (0.0, 0.45, 0.85, 1.0)])
 
 
-def loop_for(robot, predictor, **kwargs):
-    planner = comoto.Planner(robot, weights=comoto.Weights(visibility=None, legibility=None))
+def loop_for(robot, predictor, settings={}, **kwargs):
+    planner = comoto.Planner(robot, weights=comoto.Weights(visibility=None, legibility=None), **settings)
     return RecedingHorizon(planner, predictor, Q_FAR, **kwargs)
 
 
@@ -47,19 +47,23 @@ def test_a_person_far_away_gives_the_one_shot_plan(robot, predictor):
     # So far that the distance term is nothing beside the others.
     far = [(100.0, 100.0, 0.5)] * 700
     times, frames = frames_of(far, shoulder=(100.3, 100.3, 0.8))
-    loop = loop_for(robot, predictor)
+    # Converged tightly, so that what differs is the loop, not where each solve stopped.
+    loop = loop_for(robot, predictor, settings={"min_approx_improve_frac": 1e-6, "min_approx_improve": 1e-8})
     run = run_closed_loop(loop, START, times, frames, duration=2.5, execution="kinematic")
     assert all(c.status in ("Converged", "Kept", "Arrived") or c.status.startswith("Kept(") for c in run.commands)
     assert not any(c.held for c in run.commands)
-    one_shot = loop.planner.plan(START, Q_FAR, predictor.predict(frames[:100], 20, 0.1), nominal=None)
+    # The same objective planned once: a plan with a start velocity (at rest) counts the
+    # accelerations at both ends, as every plan of the loop does.
+    one_shot = loop.planner.plan(START, Q_FAR, predictor.predict(frames[:100], 20, 0.1), start_velocity=np.zeros(7))
     assert one_shot.success
     t = np.arange(0.0, 2.0, 0.01)
     executed, planned = run.trajectory()(t), one_shot.trajectory(t)
-    # The tool takes the one-shot path to within a centimetre; the joints differ only in what the
-    # 7-joint arm can change without moving its tool, which smoothness alone decides.
+    # The tool takes the one-shot path to within 2 cm (each step samples the shorter horizon
+    # afresh, its weights retimed); the joints differ more only in what the 7-joint arm can change
+    # without moving its tool, which smoothness alone decides.
     tool = [[robot.fk(q, "tool0")[:3, 3] for q in qs] for qs in (executed, planned)]
-    assert np.linalg.norm(np.subtract(*tool), axis=1).max() < 0.01
-    assert np.abs(executed - planned).max() < 0.2
+    assert np.linalg.norm(np.subtract(*tool), axis=1).max() < 0.02
+    assert np.abs(executed - planned).max() < 0.3
     np.testing.assert_allclose(executed[-1], Q_FAR, atol=1e-6)
     assert run.commands[-1].status == "Arrived"
     assert run.commands[-1].goal_time == pytest.approx(1.9)

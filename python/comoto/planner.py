@@ -40,6 +40,16 @@ class Weights:
     def as_dict(self):
         return dataclasses.asdict(self)
 
+    #: How each term scales with the time step: the power of ``dt`` in its continuous-time
+    #: counterpart per sum over waypoints (the costs are sums unscaled by the time step:
+    #: per-waypoint terms approximate an integral over dt, squared differences a squared rate).
+    DT_POWERS = {"distance": 1, "visibility": 1, "nominal": 1, "smoothness": -3, "joint_velocity": -1, "legibility": 0, "path_length": 0}
+
+    def retimed(self, factor):
+        """The weights that keep the continuous-time objective these weights give when the time
+        step becomes ``factor`` times as long (a receding horizon shrinking toward the goal)."""
+        return Weights(**{name: None if w is None else w * factor ** self.DT_POWERS[name] for name, w in self.as_dict().items()})
+
 
 @dataclass(frozen=True)
 class PlanResult:

@@ -211,7 +211,7 @@ class RecedingHorizon:
         elif replanned:
             duration = max(remaining, self.min_horizon)
             result, trajectory = self._plan(state, forecast, t, q, qd, duration, started)
-            if result.status.startswith("LimitsInfeasible") and (shortest := re.search(r"shortest takes ([0-9.]+) s", result.status)):
+            if result.status.startswith("LimitsInfeasible") and (shortest := re.search(r"takes ([0-9.]+) s", result.status)):
                 # The arm cannot make it in time (it was held, or is behind): it arrives later.
                 duration = 1.1 * float(shortest.group(1))
                 result, trajectory = self._plan(state, forecast, t, q, qd, duration, started)
@@ -253,13 +253,14 @@ class RecedingHorizon:
         n = int(np.clip(np.ceil(duration / self.planner.dt - 1e-9) + 1, 3, self.horizon))
         times = t + np.linspace(0.0, duration, n)
         left = max(self.deadline - (time.perf_counter() - started), 1e-4)
-        planner = self.planner.with_settings(timesteps=n, dt=duration / (n - 1), time_limit=left)
+        dt = duration / (n - 1)
+        planner = self.planner.with_settings(timesteps=n, dt=dt, time_limit=left)
         delay = t + duration - state.nominal.times[-1]
         nominal = state.nominal(times - delay)
         initial = (state.command.trajectory if state.command is not None else state.nominal)(times)
         initial[0], initial[-1] = q, self.goal
         result = planner.plan(q, self.goal, forecast(times), nominal=nominal, target_object=self.target_object, candidate_goals=self.candidate_goals,
-                              obstacles=self.obstacles, initial=initial, start_velocity=qd)
+                              obstacles=self.obstacles, initial=initial, start_velocity=qd, weights=self.planner.weights.retimed(dt / self.planner.dt))
         trajectory = _shifted(result.trajectory, t)
         if result.status in USABLE and result.status != "Converged":
             try:  # the core's final limit check covers converged plans only
