@@ -118,10 +118,10 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     scenario = tmp_path / "two.toml"
     text = SCENARIO.replace('name = "reaching-far"', 'name = "two"')
     head, _, _ = text.partition("[[humans]]")
-    # Two people: one the synthetic data has, and trajectory 7, which it does not (a failed trial).
+    # Two people, and one who turns to another motion after its end (a failed trial).
     scenario.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\n"
                         "[[humans]]\ntrajectory = 124\nworld_offset = [-1.5, -0.5, 0.1]\n"
-                        "[[humans]]\ntrajectory = 7\nworld_offset = [-1.5, -0.5, 0.0]\n")
+                        "[[humans]]\ntrajectory = 7\nworld_offset = [-1.5, -0.5, 0.0]\nthen = 8\nat_s = 100.0\n")
     out = tmp_path / "results"
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
@@ -136,7 +136,7 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     comoto_dst = results["scenarios"]["two"]["comoto"]["dst"]
     assert len(comoto_dst["values"]) == 2 and comoto_dst["sd"] == pytest.approx(np.std(comoto_dst["values"]))
     assert results["scenarios"]["two"]["nominal"]["goal_reached"]["mean"] == 1.0
-    assert [f["human"] for f in results["failures"]] == [7] and "trajectory 7" in results["failures"][0]["reason"]
+    assert [f["human"] for f in results["failures"]] == [7] and "at: expected a frame index" in results["failures"][0]["reason"]
     assert set(results["stats"]["two"]) == {"dst", "vis", "leg", "leg_cc", "nom"}
     assert results["config"]["execution"] == {"two": "mujoco"} and results["config"]["limits"] == {"two": "urdf"}
     for approach in results["scenarios"]["two"].values():
@@ -171,7 +171,7 @@ def test_table_bolds_the_best_and_no_one_when_all_tie():
 def test_evaluate_refuses_bad_arguments_before_writing(tmp_path, capsys):
     out = tmp_path / "never"
     assert main(["evaluate", "--scenario", "moon", "--out", str(out)]) == 2
-    assert "unknown scenario 'moon' (known: reaching-far, reaching-near, stationary" in capsys.readouterr().err
+    assert "unknown scenario 'moon' (known: change-of-mind, reaching-far, reaching-near, second-reach, stationary" in capsys.readouterr().err
     assert main(["evaluate", "--data", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not out.exists()
@@ -223,3 +223,36 @@ def test_the_paper_limits_and_the_ideal_motions_stay_available(tmp_path, monkeyp
     assert results["config"]["limits"] == {"one": "paper"} and results["config"]["execution"] == {"one": "kinematic"}
     # Without velocity limits the paper's plans outrun the real arm.
     assert results["scenarios"]["one"]["comoto"]["peak_speed_ratio"]["mean"] > 1.5
+
+
+def test_the_changing_scenarios_are_spliced_from_two_reaches():
+    from comoto.scenarios import changing_scenarios
+
+    source = experiment.MotionSource.choose(None, n_train=5, test=(120, 124, 144, 204, 240, 180, 192))
+    for scenario in changing_scenarios():
+        assert all(h.then is not None for h in scenario.humans)
+        spec = scenario.humans[0]
+        first, second = (source.motion(n) for n in spec.trajectories)
+        motion = spec.motion(first, second)
+        at = first.n_frames if spec.at_s is None else int(round(spec.at_s * 100))
+        np.testing.assert_array_equal(motion.frames[:at], first.frames[:at])
+        np.testing.assert_array_equal(motion.frames[-1], second.frames[-1])
+
+
+def test_evaluate_closed_loop_end_to_end(tmp_path, monkeypatch):
+    monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
+    scenario = tmp_path / "one.toml"
+    head, _, _ = SCENARIO.replace('name = "reaching-far"', 'name = "one"').partition("[[humans]]")
+    scenario.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\nthen = 124\nat_s = 1.0\nresume_s = 1.0\n")
+    out = tmp_path / "loop"
+    assert main(["evaluate", "--scenario", str(scenario), "--out", str(out), "--closed-loop", "--execute", "kinematic"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    approaches = results["trials"][0]["approaches"]
+    assert set(approaches) == set(comoto.scenarios.APPROACHES) | set(comoto.scenarios.CLOSED_LOOP_APPROACHES)
+    loop = approaches["comoto-closed-loop"]
+    assert loop["replans"] >= 10 and loop["deadline_misses"] == 0 and loop["protective_breaks"] == 0.0
+    assert loop["peak_speed_ratio"] <= 1.0 + 1e-6 and loop["goal_reached"] == 1.0
+    assert 0 < loop["solve_time_p50"] <= loop["solve_time_p99"]
+    assert len(loop["steps"]["time"]) == len(loop["steps"]["solve_time"]) >= loop["replans"]
+    for name in ("closed_loop_one.png", "solve_times_one.png", "separation_one.png"):
+        assert (out / name).stat().st_size > 0

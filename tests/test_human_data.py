@@ -125,3 +125,25 @@ def test_skeleton_offsets_and_covariances():
     np.testing.assert_array_equal(extended[0, 4:], np.repeat(covariances[0, :1], 7, axis=0))
     custom = Skeleton(offsets={**comoto.human.DEFAULT_OFFSETS, "neck": ("right_shoulder", (-0.2, 0.0, 0.0))})
     np.testing.assert_allclose(custom.extend_means(arm)[0, 4], [-0.2, 0, 1.4])
+
+
+def test_a_motion_followed_by_another_is_continuous_and_becomes_the_other():
+    from comoto.human import Motion
+
+    t = np.arange(200)[:, None] / 100
+    first = Motion("a", np.tile(np.hstack([t, 0 * t, 0 * t]), 4))
+    second = Motion("b", np.tile(np.hstack([0 * t, t, 1.0 + 0 * t]), 4))
+    changed = first.followed_by(second, at=100, resume=100, blend=30)
+    assert changed.n_frames == 200 and changed.name == "a+b"
+    np.testing.assert_array_equal(changed.frames[:100], first.frames[:100])
+    # Where they meet, the motion goes on from the first's last frame; after the blend it is the second.
+    np.testing.assert_array_equal(changed.frames[100], first.frames[99])
+    np.testing.assert_array_equal(changed.frames[130:], second.frames[130:])
+    steps = np.linalg.norm(np.diff(changed.frames[:, 9:], axis=0), axis=1)
+    assert steps.max() < 0.1  # no jump: at most a few centimetres per frame while blending
+    again = first.followed_by(second, at=200, resume=0, blend=50, hold=30)
+    assert again.n_frames == 200 + 30 + 200
+    np.testing.assert_array_equal(again.frames[200:231], np.repeat(first.frames[-1:], 31, axis=0))
+    np.testing.assert_array_equal(again.frames[280:], second.frames[50:])
+    with pytest.raises(ValueError, match="at"):
+        first.followed_by(second, at=0, resume=0, blend=10)

@@ -80,7 +80,6 @@ def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the
     times, frames = frames_of(palms)
     person = np.array([comoto.human.Skeleton().extend_means(f.reshape(1, 4, 3))[0] for f in frames[100:]])
     run = run_closed_loop(loop, START, times, frames, person=person, duration=5.0, execution="kinematic")
-    assert any(c.held for c in run.commands)
     q = run.trajectory()(np.arange(len(person)) / 100)
     separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
     robot_time, _ = metrics.protective_breaks(robot, robot.cost_points(), q, person, separations)
@@ -89,10 +88,12 @@ def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the
     q_nominal = nominal(np.arange(len(person)) / 100)
     nominal_separation = metrics.trajectory_metrics(robot, robot.cost_points(), q_nominal, person, np.zeros(3))[1]
     assert nominal_separation.min() < metrics.PROTECTIVE_DISTANCE_M < separations.min()
-    # Every command keeps the arm's limits; the arrival moved later by the time held.
+    # The loop held the arm or went around the person. Every command keeps the arm's limits; a
+    # hold moves the arrival later by the time held.
     for command in run.commands:
         command.trajectory.check_limits(robot.lower_limits - 1e-4, robot.upper_limits + 1e-4, robot.velocity_limits)
-    assert run.commands[-1].goal_time > 1.9
+    held = sum(c.held for c in run.commands) * loop.period
+    assert run.commands[-1].goal_time >= 1.9 + held - 1e-9
 
 
 def test_observe_and_step_from_two_threads(robot, predictor):

@@ -72,7 +72,7 @@ def _evaluate(args):
     from pathlib import Path
 
     from . import experiment, metrics, plots, report, stats
-    from .scenarios import SCENARIO_DIR, Scenario, ScenarioError, paper_scenarios
+    from .scenarios import CLOSED_LOOP_APPROACHES, SCENARIO_DIR, Scenario, ScenarioError, changing_scenarios, paper_scenarios
 
     def scenario(name):
         if name.endswith(".toml") or Path(name).is_file():
@@ -82,10 +82,11 @@ def _evaluate(args):
             raise ScenarioError(f"unknown scenario '{name}' (known: {', '.join(known)}; or give a .toml file)")
         return Scenario.load(SCENARIO_DIR / f"{name}.toml")
 
-    scenarios = [scenario(s) for s in args.scenario] if args.scenario else paper_scenarios()
+    scenarios = [scenario(s) for s in args.scenario] if args.scenario else paper_scenarios() + (changing_scenarios() if args.closed_loop else [])
     if args.limits:
         scenarios = [s.with_limits(args.limits) for s in scenarios]
-    source = experiment.MotionSource.choose(args.data, seed=args.seed)
+    people = {n for s in scenarios for h in s.humans for n in h.trajectories}
+    source = experiment.MotionSource.choose(args.data, seed=args.seed, test=people | set(experiment.TEST_TRAJECTORIES))
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         if not args.force:
@@ -106,15 +107,16 @@ def _evaluate(args):
     report.write_csv(out / "table.csv", summary)
     for scenario in summary:
         plots.radar(out / f"radar_{scenario}.png", scenario, summary[scenario])
-        plots.separation(out / f"separation_{scenario}.png", scenario, separations.get(scenario, []),
-                         floor=metrics.PROTECTIVE_DISTANCE_M if args.closed_loop else None)
+        plots.separation(out / f"separation_{scenario}.png", scenario, separations.get(scenario, []))
         if args.closed_loop:
+            plots.separation(out / f"closed_loop_{scenario}.png", scenario, separations.get(scenario, []), floor=metrics.PROTECTIVE_DISTANCE_M,
+                             approaches=("comoto",) + CLOSED_LOOP_APPROACHES)
             plots.solve_times(out / f"solve_times_{scenario}.png", scenario, [t for t in results["trials"] if t["scenario"] == scenario], period=0.05)
     print()
     print(report.terminal(summary, results["stats"], bold=sys.stdout.isatty()))
     if results["failures"]:
         print(f"\n{len(results['failures'])} trial(s) failed; see results.json")
-    print(f"\nwrote {out}/: results.json, table.md, table.csv, radar_*.png, separation_*.png" + (", solve_times_*.png" if args.closed_loop else ""))
+    print(f"\nwrote {out}/: results.json, table.md, table.csv, radar_*.png, separation_*.png" + (", closed_loop_*.png, solve_times_*.png" if args.closed_loop else ""))
     return 0
 
 
@@ -137,7 +139,8 @@ def main(argv=None):
     run.add_argument("--execute", choices=["mujoco", "kinematic"], default="mujoco",
                      help="run every motion in MuJoCo (default), or keep the ideal trajectories")
     run.add_argument("--closed-loop", action="store_true",
-                     help="also run receding-horizon CoMOTO at 20 Hz with the GMM, constant-position and current-frame predictors")
+                     help="also run receding-horizon CoMOTO at 20 Hz with the GMM, constant-position and current-frame predictors "
+                          "(and, by default, the scenarios where the person changes what they do)")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--jobs", type=int, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")

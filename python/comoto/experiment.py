@@ -45,17 +45,19 @@ class MotionSource:
     location: str = ""
 
     @classmethod
-    def choose(cls, data=None, seed=0, n_train=100):
+    def choose(cls, data=None, seed=0, n_train=100, test=TEST_TRAJECTORIES):
         """Recorded motions from ``data``, else from the local cache if it holds them, else the
-        synthetic generator."""
+        synthetic generator. The predictor trains on none of the ``test`` trajectories (those the
+        scenarios' people are made of); generated people get one motion each."""
+        test = tuple(sorted(set(test)))
         folder = Path(data) if data else get_data_home() / "luo_berenson_reaching"
         if data or (folder.is_dir() and any(folder.glob("*.csv"))):
             motions, _ = load_recorded(folder)
             by_number = {int(m.name.split("_")[-1]): m for m in motions if m.name.split("_")[-1].isdigit()}
-            training = [m for n, m in sorted(by_number.items()) if n not in TEST_TRAJECTORIES][:n_train]
+            training = [m for n, m in sorted(by_number.items()) if n not in test][:n_train]
             return cls("recorded", by_number, training, str(folder))
-        generated = synthetic(n_train + len(TEST_TRAJECTORIES), seed=seed)
-        by_number = dict(zip(TEST_TRAJECTORIES, generated[n_train:]))
+        generated = synthetic(n_train + len(test), seed=seed)
+        by_number = dict(zip(test, generated[n_train:]))
         return cls("synthetic", by_number, generated[:n_train], f"synthetic generator, seed {seed}")
 
     def motion(self, number):
@@ -159,7 +161,7 @@ class Experiment:
     def plan(self, scenario, spec):
         """Observe the person ``spec`` of ``scenario`` for one second, predict the rest and plan
         every approach: a :class:`Plans`."""
-        motion = self.source.motion(spec.trajectory)
+        motion = spec.motion(*(self.source.motion(n) for n in spec.trajectories))
         if scenario.human_kind == "still":
             motion = motion.still()
         skeleton = Skeleton(world_offset=tuple(spec.world_offset))

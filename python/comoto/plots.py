@@ -46,12 +46,12 @@ def radar(path, scenario, summary):
     plt.close(fig)
 
 
-def separation(path, scenario, separations, dst_threshold=0.20, floor=None):
-    """Separation distance over time, mean over the people (shaded: min to max), per approach;
-    with the protective ``floor`` of the closed loop if given."""
+def separation(path, scenario, separations, dst_threshold=0.20, floor=None, approaches=tuple(APPROACH_NAMES)):
+    """Separation distance over time, mean over the people (shaded: min to max), per approach of
+    ``approaches``; with the protective ``floor`` of the closed loop if given."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
-    for approach in APPROACH_NAMES:
+    for approach in approaches:
         curves = [s[approach] for s in separations if approach in s]
         if not curves:
             continue
@@ -65,7 +65,7 @@ def separation(path, scenario, separations, dst_threshold=0.20, floor=None):
         ax.axhline(floor, color="red", linestyle=":", linewidth=1, label="protective floor")
     ax.set_xlabel("time after the observation (s)")
     ax.set_ylabel("separation distance (m)")
-    ax.set_title(scenario)
+    ax.set_title(f"{scenario}: mean over the people, shaded from the least to the most", fontsize=9)
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

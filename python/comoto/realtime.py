@@ -32,6 +32,8 @@ HOLD_DECELERATION = 10.0
 #: How long a stop can take at that deceleration from the iiwa's top speed (s), which the
 #: prediction covers beyond the next two periods.
 STOP_HORIZON = 0.5
+#: How much longer than the shortest motion within the limits a held arm takes to the goal.
+ARRIVAL_SLACK = 1.25
 #: How far (rad) a measured configuration may be past a position limit and count as at it.
 POSITION_TOLERANCE = 1e-4
 
@@ -205,15 +207,19 @@ class RecedingHorizon:
             state = dataclasses.replace(state, goal_time=state.goal_time + t - state.command.time)
         remaining = state.goal_time - t
         forecast = self._forecast(t, max(remaining, 2 * self.period + STOP_HORIZON))
-        result, replanned, goal_time = None, state.command is None or remaining >= self.min_horizon, state.goal_time
+        # Near the goal the last command finishes, unless the arm was held and must set off again.
+        resume = state.command is None or state.command.held
+        result, replanned, goal_time = None, resume or remaining >= self.min_horizon, state.goal_time
         if remaining <= 1e-9 and np.abs(q - self.goal).max() <= metrics.GOAL_TOLERANCE:
             trajectory, status, replanned = self._settle(t, q, qd, self.goal), "Arrived", False
         elif replanned:
             duration = max(remaining, self.min_horizon)
             result, trajectory = self._plan(state, forecast, t, q, qd, duration, started)
-            if result.status.startswith("LimitsInfeasible") and (shortest := re.search(r"takes ([0-9.]+) s", result.status)):
-                # The arm cannot make it in time (it was held, or is behind): it arrives later.
-                duration = 1.1 * float(shortest.group(1))
+            shortest = re.search(r"takes ([0-9.]+) s", result.status) if result.status.startswith("LimitsInfeasible") else None
+            if shortest and (state.command is None or state.command.held):
+                # The arm cannot make it in time from rest (it was held): it arrives later, with
+                # time to spare for slowing down. A moving arm keeps its last command instead.
+                duration = ARRIVAL_SLACK * float(shortest.group(1))
                 result, trajectory = self._plan(state, forecast, t, q, qd, duration, started)
             status = result.status
             if status in USABLE:
@@ -225,11 +231,14 @@ class RecedingHorizon:
         fallback = self._contingency(trajectory, t + 2 * self.period)
         separation, own_fault = self._protective_check(forecast, t, fallback)
         if own_fault:
-            # The last step's fallback was checked safe: follow it (or stop where the arm is).
-            fallback = state.command.fallback if state.command is not None else self._settle(t, q, qd)
+            # The last step's fallback was checked safe then; braking now may be safer by now.
+            stops = [self._settle(t, q, qd)] + ([state.command.fallback] if state.command is not None else [])
+            checked = [(self._protective_check(forecast, t, stop)[0], k, stop) for k, stop in enumerate(stops)]
+            separation, _, fallback = max(checked)
             trajectory, status, replanned, goal_time = fallback, "Held", False, state.goal_time
-            separation = self._protective_check(forecast, t, fallback)[0]
-        command = Command(t, trajectory, status, own_fault, replanned, result is not None and result.status == "DeadlineReached",
+        # Keeping a hold is holding: the time left to the goal stays as it was.
+        held = own_fault or (status == "Kept" and resume and state.command is not None)
+        command = Command(t, trajectory, status, held, replanned, result is not None and result.status == "DeadlineReached",
                           0.0 if result is None else result.solve_time, time.perf_counter() - started, separation, goal_time, fallback)
         return _State(command, state.nominal, goal_time)
 

@@ -10,11 +10,14 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .human import RATE_HZ
 from .robot import Robot
 
 SCENARIO_DIR = Path(__file__).parent / "data" / "scenarios"
 #: The scenarios of the paper, in its table's order.
 PAPER_SCENARIOS = ("stationary", "reaching-far", "reaching-near")
+#: Scenarios where a plan made once, from the first second, is wrong: what the closed loop is for.
+CHANGING_SCENARIOS = ("change-of-mind", "second-reach")
 APPROACHES = ("comoto", "nominal", "speed-adjusted", "legible", "dist-vis")
 #: Receding-horizon CoMOTO (``comoto evaluate --closed-loop``) with each predictor: the GMM, the
 #: person held where last seen (with the residual covariance of that guess), and the current frame
@@ -38,8 +41,33 @@ class ScenarioError(InputError):
 
 @dataclass(frozen=True)
 class HumanSpec:
+    """A person: a recorded (or generated) trajectory placed in the world, optionally followed by
+    a second one (:meth:`comoto.human.Motion.followed_by`): from ``at_s`` into the first (its end
+    by default) the person holds ``hold_s``, then goes on as the second from ``resume_s`` into it,
+    the two blended over ``blend_s``."""
+
     trajectory: int
     world_offset: np.ndarray
+    then: int | None = None
+    at_s: float | None = None
+    resume_s: float = 0.0
+    hold_s: float = 0.0
+    blend_s: float = 0.3
+
+    @property
+    def trajectories(self):
+        """Every trajectory this person is made of."""
+        return (self.trajectory,) if self.then is None else (self.trajectory, self.then)
+
+    def motion(self, first, second=None):
+        """The person's motion from the motions of :attr:`trajectories`."""
+        if self.then is None:
+            return first
+        def frames(seconds):
+            return int(round(seconds * RATE_HZ))
+
+        at = first.n_frames if self.at_s is None else frames(self.at_s)
+        return first.followed_by(second, at, frames(self.resume_s), max(frames(self.blend_s), 1), frames(self.hold_s))
 
 
 @dataclass(frozen=True)
@@ -100,7 +128,8 @@ class Scenario:
                 if value.shape != (length,) or not np.all(np.isfinite(value)):
                     raise ScenarioError(f"scenario '{path}': field '{where}{name}' must hold {length} finite numbers")
             elif kind is not None and not isinstance(value, kind):
-                raise ScenarioError(f"scenario '{path}': field '{where}{name}' must be a {kind.__name__}")
+                kind_name = "number" if isinstance(kind, tuple) else kind.__name__
+                raise ScenarioError(f"scenario '{path}': field '{where}{name}' must be a {kind_name}")
             return value
 
         goals = field("goals", dict)
@@ -114,8 +143,20 @@ class Scenario:
         humans = field("humans", list)
         if not humans:
             raise ScenarioError(f"scenario '{path}': 'humans' is empty")
-        humans = tuple(HumanSpec(int(field("trajectory", int, source=h, where=f"humans[{i}].")),
-                                 field("world_offset", "vector", 3, h, f"humans[{i}].")) for i, h in enumerate(humans))
+        def human(i, h):
+            where = f"humans[{i}]."
+            spec = {"trajectory": int(field("trajectory", int, source=h, where=where)), "world_offset": field("world_offset", "vector", 3, h, where)}
+            if "then" in h:
+                spec["then"] = int(field("then", int, source=h, where=where))
+                for name in ("at_s", "resume_s", "hold_s", "blend_s"):
+                    if name in h:
+                        value = field(name, (int, float), source=h, where=where)
+                        if isinstance(value, bool) or not (np.isfinite(value) and value >= 0):
+                            raise ScenarioError(f"scenario '{path}': field '{where}{name}' must be a non-negative number of seconds")
+                        spec[name] = float(value)
+            return HumanSpec(**spec)
+
+        humans = tuple(human(i, h) for i, h in enumerate(humans))
         limits = data.get("limits", "urdf")
         if limits not in LIMITS:
             raise ScenarioError(f"scenario '{path}': field 'limits' must be one of {', '.join(LIMITS)}, got {limits!r}")
@@ -149,3 +190,8 @@ def in_limit_start(paper_start):
 def paper_scenarios():
     """The three scenarios of the paper."""
     return [Scenario.load(SCENARIO_DIR / f"{name}.toml") for name in PAPER_SCENARIOS]
+
+
+def changing_scenarios():
+    """The scenarios where the person changes what they do after the first second."""
+    return [Scenario.load(SCENARIO_DIR / f"{name}.toml") for name in CHANGING_SCENARIOS]

@@ -51,3 +51,21 @@ class Motion:
     def offset(self, translation):
         """This motion translated by ``translation`` (3,), e.g. into a scenario's world frame."""
         return Motion(self.name, self.frames + np.tile(np.asarray(translation, dtype=float), 4), self.kind)
+
+    def followed_by(self, other, at, resume, blend, hold=0):
+        """A person who changes what they do: this motion's first ``at`` frames, its last of those
+        held ``hold`` frames, then ``other`` from its frame ``resume`` on, joined smoothly: the
+        offset between the two where they meet fades out over ``blend`` frames (a smoothstep).
+        ``at = resume`` within a reach is a change of mind; ``at`` at the end of a reach and
+        ``resume = 0`` is a second reach from where the first ended."""
+        for name, value, top in (("at", at, self.n_frames), ("resume", resume, other.n_frames - 1)):
+            if not (isinstance(value, (int, np.integer)) and 1 <= value + (name == "resume") <= top):
+                raise ValueError(f"{name}: expected a frame index within the motion, got {value!r}")
+        if not (isinstance(blend, (int, np.integer)) and blend >= 1 and isinstance(hold, (int, np.integer)) and hold >= 0):
+            raise ValueError(f"blend, hold: expected frame counts (blend >= 1, hold >= 0), got {blend!r}, {hold!r}")
+        head = self.frames[:at]
+        tail = other.frames[resume:]
+        s = np.clip(np.arange(len(tail)) / blend, 0.0, 1.0)[:, None]
+        tail = tail + (head[-1] - tail[0]) * (1.0 - s * s * (3.0 - 2.0 * s))
+        frames = np.vstack([head, np.repeat(head[-1:], hold, axis=0), tail])
+        return Motion(f"{self.name}+{other.name}", frames, self.kind)
