@@ -15,6 +15,14 @@ from conftest import PAPER_LIMITS, Q_FAR, Q_START, reaching_person
 SCENARIO = (SCENARIO_DIR / "reaching-far.toml").read_text()
 
 
+def one_person_scenario(folder, person=""):
+    """Reaching-far as scenario "one" with person 120 alone (and the fields ``person`` adds)."""
+    path = folder / "one.toml"
+    head, _, _ = SCENARIO.replace('name = "reaching-far"', 'name = "one"').partition("[[humans]]")
+    path.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\n" + person)
+    return path
+
+
 def test_paper_scenarios_load():
     names = [s.name for s in paper_scenarios()]
     assert names == ["stationary", "reaching-far", "reaching-near"]
@@ -214,9 +222,7 @@ def test_every_approach_plans_within_the_real_limits(people, request, monkeypatc
 
 def test_the_paper_limits_and_the_ideal_motions_stay_available(tmp_path, monkeypatch):
     monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
-    scenario = tmp_path / "one.toml"
-    head, _, _ = SCENARIO.replace('name = "reaching-far"', 'name = "one"').partition("[[humans]]")
-    scenario.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\n")
+    scenario = one_person_scenario(tmp_path)
     out = tmp_path / "paper"
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out), "--limits", "paper"]) == 0
     results = json.loads((out / "results.json").read_text())
@@ -241,9 +247,7 @@ def test_the_changing_scenarios_are_spliced_from_two_reaches():
 
 def test_evaluate_closed_loop_end_to_end(tmp_path, monkeypatch):
     monkeypatch.setenv("COMOTO_DATA", str(tmp_path / "empty-cache"))
-    scenario = tmp_path / "one.toml"
-    head, _, _ = SCENARIO.replace('name = "reaching-far"', 'name = "one"').partition("[[humans]]")
-    scenario.write_text(head + "[[humans]]\ntrajectory = 120\nworld_offset = [-1.5, -0.4, 0.1]\nthen = 124\nat_s = 1.0\nresume_s = 1.0\n")
+    scenario = one_person_scenario(tmp_path, "then = 124\nat_s = 1.0\nresume_s = 1.0\n")
     out = tmp_path / "loop"
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out), "--closed-loop", "--execute", "kinematic"]) == 0
     results = json.loads((out / "results.json").read_text())
