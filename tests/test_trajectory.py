@@ -81,3 +81,28 @@ def test_state_is_the_spline_at_one_time(wiggle):
     for t in (-1.0, 0.0, 0.05, 0.1, 0.37, 1.1, 3.0):
         for derivative, value in enumerate(wiggle.state(t)):
             np.testing.assert_allclose(value, wiggle(t, derivative), atol=1e-9)
+
+
+def test_export_round_trips_and_uses_the_ros_layout(tmp_path):
+    times = np.array([0.5, 0.6, 0.75, 1.0])
+    positions = np.array([[0.0, 1.0], [0.1, 0.9], [0.3, 0.5], [0.35, 0.4]])
+    trajectory = comoto.Trajectory(times, positions, ["a", "b"])
+    message = trajectory.to_joint_trajectory()
+    assert message["joint_names"] == ["a", "b"] and len(message["points"]) == 4
+    assert message["points"][2]["time_from_start"] == {"sec": 0, "nanosec": 250_000_000}
+    np.testing.assert_allclose(message["points"][1]["velocities"], trajectory(0.6, 1))
+    trajectory.to_json(tmp_path / "plan.json")
+    again = comoto.Trajectory.from_json(tmp_path / "plan.json")
+    np.testing.assert_allclose(again.times, times, atol=1e-9)
+    t = np.linspace(0.4, 1.1, 50)
+    np.testing.assert_allclose(again(t), trajectory(t), atol=1e-12)
+    assert again.joint_names == ("a", "b")
+    trajectory.to_csv(tmp_path / "plan.csv")
+    rows = np.loadtxt(tmp_path / "plan.csv", delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(rows[:, 0], times)
+    np.testing.assert_array_equal(rows[:, 1:3], positions)
+    np.testing.assert_allclose(rows[:, 3:5], trajectory.velocities)
+    assert (tmp_path / "plan.csv").read_text().splitlines()[0] == "time,a,b,a_velocity,b_velocity,a_acceleration,b_acceleration"
+    (tmp_path / "bad.json").write_text('{"points": 3}')
+    with pytest.raises(comoto.InputError, match="not a joint trajectory"):
+        comoto.Trajectory.from_json(tmp_path / "bad.json")

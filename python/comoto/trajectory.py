@@ -1,6 +1,11 @@
 """The one representation of a joint motion: positions, velocities and accelerations over time from
 one time parameterization, the cubic Hermite spline through the waypoints."""
 
+import csv
+import json
+import math
+from pathlib import Path
+
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
@@ -58,6 +63,48 @@ class Trajectory:
     def to_array(self):
         """The waypoints, ``(n, dof)``."""
         return self.positions.copy()
+
+    # -- export ------------------------------------------------------------------------------
+
+    def to_joint_trajectory(self):
+        """The motion as a dict in the layout of ROS ``trajectory_msgs/JointTrajectory``:
+        ``joint_names`` and ``points``, each with ``positions``, ``velocities``, ``accelerations``
+        and ``time_from_start`` (``{"sec", "nanosec"}`` from the first waypoint). A joint
+        trajectory controller interpolates these points with the same cubic Hermite spline (the
+        accelerations, which may jump at a point, are each point's from the segment after it)."""
+        points = []
+        for t, q, v, a in zip(self.times - self.times[0], self.positions, self.velocities, self.accelerations):
+            nanoseconds = int(round(t * 1e9))
+            points.append({"positions": q.tolist(), "velocities": v.tolist(), "accelerations": a.tolist(),
+                           "time_from_start": {"sec": nanoseconds // 10**9, "nanosec": nanoseconds % 10**9}})
+        return {"joint_names": list(self.joint_names), "points": points}
+
+    def to_json(self, path):
+        """Write :meth:`to_joint_trajectory` to ``path``, with the start time."""
+        Path(path).write_text(json.dumps({"start_time": float(self.times[0]), **self.to_joint_trajectory()}, indent=1))
+
+    @classmethod
+    def from_json(cls, path):
+        """Read a trajectory written by :meth:`to_json` (or any JointTrajectory-layout JSON with
+        positions and velocities)."""
+        try:
+            data = json.loads(Path(path).read_text())
+            points = data["points"]
+            times = [p["time_from_start"]["sec"] + p["time_from_start"]["nanosec"] * 1e-9 for p in points]
+            positions, velocities = [p["positions"] for p in points], [p["velocities"] for p in points]
+            names = data["joint_names"]
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise InputError(f"'{path}': not a joint trajectory JSON ({type(error).__name__}: {error})") from None
+        return cls(data.get("start_time", 0.0) + np.asarray(times), positions, names, velocities=velocities)
+
+    def to_csv(self, path):
+        """Write one row per waypoint: ``time``, then every joint's position, velocity and
+        acceleration (``<joint>``, ``<joint>_velocity``, ``<joint>_acceleration``)."""
+        with open(path, "w", newline="") as out:
+            writer = csv.writer(out)
+            writer.writerow(["time", *self.joint_names, *(f"{n}_velocity" for n in self.joint_names), *(f"{n}_acceleration" for n in self.joint_names)])
+            for row in np.column_stack([self.times, self.positions, self.velocities, self.accelerations]):
+                writer.writerow([repr(float(v)) if math.isfinite(v) else v for v in row])
 
     @property
     def dof(self):
