@@ -163,3 +163,31 @@ def test_constant_position_covariance_grows_with_the_horizon_and_matches_its_res
     np.testing.assert_allclose(now.predict(frames[:50], 6, 0.2).covariances[:, 3, 0, 0], (v[0] * 0.1) ** 2 + 1e-6, rtol=1e-9)
     with pytest.raises(comoto.InputError, match="covariance"):
         ConstantPosition("maybe").fit([comoto.human.Motion("line", frames)])
+
+
+def test_warm_starts_need_fewer_subproblems_than_cold_ones_on_shifted_suite_problems():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
+    import suite
+
+    period, warm, cold = 0.05, [], []
+    for problem in suite.make_suite(seed=5, n20=6, n100=0)[0]:
+        planner = suite.planner_for(problem)
+        first = suite.plan(planner, problem).trajectory
+        # 50 ms on: the robot along its plan, the same goal time, the person's prediction moved on.
+        remaining = first.duration - period
+        times = period + np.linspace(0.0, remaining, 20)
+        later = planner.with_settings(dt=remaining / 19)
+        index = np.clip(np.round(times / problem.dt).astype(int), 0, problem.timesteps - 1)
+        human = comoto.HumanPrediction(times - period, problem.human.means[index], problem.human.covariances[index])
+        q, qd, _ = first.state(period)
+        nominal = planner.nominal(problem.start, problem.goal, obstacles=problem.obstacles).trajectory(times)
+        scene = {"nominal": nominal, "target_object": suite.TARGET, "candidate_goals": suite.GOALS, "obstacles": problem.obstacles,
+                 "start_velocity": qd}
+        results = [later.plan(q, problem.goal, human, initial=initial, **scene) for initial in (first(times), None)]
+        assert all(r.success for r in results), [r.status for r in results]
+        warm.append(results[0].qp_solves)
+        cold.append(results[1].qp_solves)
+    assert all(w <= c for w, c in zip(warm, cold)) and sum(warm) < sum(cold), (warm, cold)
