@@ -13,10 +13,16 @@
 //! within reach of one ([`GUARD`] trust sizes), or that a step has pushed past one; once guarded,
 //! a knot stays so for the rest of the solve, which keeps the pattern.
 //!
+//! Building a solver (equilibration, ordering, symbolic factorization) costs about a third of a
+//! subproblem at T = 20. Each thread keeps the last solver it built ([`SPARE`]), so the next solve
+//! of the same structure, such as a receding horizon's next step, starts by updating its values.
+//!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
 //! slack per hinge and one per norm. Rows, in cone order: the position limits of guarded knots,
 //! velocity and acceleration limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a
 //! second-order cone `(s, c + J delta)` per norm.
+
+use std::cell::RefCell;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -96,6 +102,19 @@ impl Triplets {
     }
 }
 
+/// A built solver with the patterns and cones it was built for.
+struct Built {
+    patterns: (Pattern, Pattern),
+    cones: Vec<SupportedConeT<f64>>,
+    max_iter: u32,
+    solver: DefaultSolver<f64>,
+}
+
+thread_local! {
+    /// The solver of this thread's last subproblem, for the next with the same structure.
+    static SPARE: RefCell<Option<Built>> = const { RefCell::new(None) };
+}
+
 /// The outcome of one QP solve.
 pub(crate) enum QpOutcome {
     /// The step for every waypoint (zero at the fixed ones), indexed like the trajectory.
@@ -124,6 +143,15 @@ pub(crate) struct Qp {
     settings: DefaultSettings<f64>,
     /// Free knots whose position limits are rows.
     guarded: Vec<bool>,
+}
+
+impl Drop for Qp {
+    fn drop(&mut self) {
+        if let (Some(patterns), Some(solver)) = (self.patterns.take(), self.solver.take()) {
+            let built = Built { patterns, cones: std::mem::take(&mut self.cones), max_iter: self.settings.max_iter, solver };
+            SPARE.with(|spare| *spare.borrow_mut() = Some(built));
+        }
+    }
 }
 
 impl Qp {
@@ -243,10 +271,20 @@ impl Qp {
             None => true,
         };
         if structure_changed {
-            let p = Pattern::new(n_vars, n_vars, &self.p.rows, &self.p.cols);
-            let a = Pattern::new(m, n_vars, &self.a.rows, &self.a.cols);
-            self.patterns = Some((p, a));
             self.solver = None;
+            let max_iter = self.settings.max_iter;
+            let spare = SPARE.with(|spare| spare.borrow_mut().take()).filter(|b| {
+                b.max_iter == max_iter && b.cones == self.cones && b.patterns.0.matches(n_vars, &self.p.rows, &self.p.cols)
+                    && b.patterns.1.matches(m, &self.a.rows, &self.a.cols)
+            });
+            if let Some(built) = spare {
+                self.patterns = Some(built.patterns);
+                self.solver = Some(built.solver);
+            } else {
+                let p = Pattern::new(n_vars, n_vars, &self.p.rows, &self.p.cols);
+                let a = Pattern::new(m, n_vars, &self.a.rows, &self.a.cols);
+                self.patterns = Some((p, a));
+            }
         }
         let (p, a) = self.patterns.as_mut().expect("patterns are built");
         p.scatter(&self.p.values);
