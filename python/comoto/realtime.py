@@ -84,7 +84,11 @@ class RecedingHorizon:
         Goals an observer considers besides the true one (legibility).
     obstacles : sequence of obstacles
     period : float
-        Seconds between steps; the solver's deadline is ``deadline_fraction`` of it.
+        Seconds between steps.
+    deadline_fraction : float
+        The share of the period a step's optimization may take (from the step's start): the
+        rest is for the prediction, the protective checks and the slack that keeps the whole
+        step within the period.
     horizon : int, optional
         Most waypoints per plan; the planner's ``timesteps`` by default.
     protective_distance : float
@@ -102,7 +106,7 @@ class RecedingHorizon:
     """
 
     def __init__(self, planner, predictor, goal, target_object=None, candidate_goals=(), obstacles=(), period=0.05, horizon=None,
-                 protective_distance=0.05, deadline_fraction=0.8, tracker_origin=(0.0, 0.0, 0.0),
+                 protective_distance=0.05, deadline_fraction=0.5, tracker_origin=(0.0, 0.0, 0.0),
                  skeleton=None, min_horizon=0.15):
         if not isinstance(planner, Planner):
             raise InputError(f"planner: expected comoto.Planner, got {type(planner).__name__}")
