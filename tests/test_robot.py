@@ -65,9 +65,19 @@ def test_reference_abb_matches_yourdfpy(reference_dir, rng):
     path = reference_dir / "tesseract/support/urdf/abb_irb2400.urdf"
     robot = comoto.Robot.from_urdf(path, package_paths=tesseract(reference_dir), tip_link="tool0")
     assert robot.dof == 6
-    # "base" hangs off base_link by a fixed joint: it is a link of the robot, not of the chain.
-    assert "base" in robot.link_names
+    # "base" hangs off base_link by a fixed joint: it is a link of the robot, after the chain's.
+    assert robot.link_names[-1] == "base"
     assert_fk_matches_yourdfpy(robot, kinematics_only(path), rng)
+
+
+@pytest.mark.parametrize("name", ["lbr_iiwa_14_r820.urdf", "abb_irb2400.urdf"])
+def test_reference_robots_load_without_a_tip_link(reference_dir, rng, name):
+    path = reference_dir / "tesseract/support/urdf" / name
+    explicit = comoto.Robot.from_urdf(path, package_paths=tesseract(reference_dir), tip_link="tool0")
+    default = comoto.Robot.from_urdf(path, package_paths=tesseract(reference_dir))
+    assert default.tip_link == "tool0" and default.link_names == explicit.link_names
+    for q in random_configurations(default, rng, 20):
+        np.testing.assert_array_equal(default.fk(q, "tool0"), explicit.fk(q, "tool0"))
 
 
 def distance_to_hull(vertices, point):

@@ -47,9 +47,33 @@ def test_bad_urdf(text, message):
         comoto.Robot.from_urdf_string(text)
 
 
-def test_missing_file_names_it(tmp_path):
+def test_the_chain_ends_at_the_longest_actuated_path_and_frames_off_it_come_last():
+    # A ROS-Industrial layout: a fixed "base" frame beside the chain, and flange -> tool0 at its end.
+    text = urdf(links=("base_link", "base", "l1", "l2", "flange", "tool0"),
+                joints=(("fb", "fixed", "base_link", "base"), ("j1", "revolute", "base_link", "l1"), ("j2", "revolute", "l1", "l2"),
+                        ("ff", "fixed", "l2", "flange"), ("ft", "fixed", "flange", "tool0")))
+    robot = comoto.Robot.from_urdf_string(text)
+    assert robot.tip_link == "tool0" and robot.dof == 2
+    assert robot.link_names == ["base_link", "l1", "l2", "flange", "tool0", "base"]
+    # A frame hanging off the middle of the chain is no second end either.
+    camera = text.replace("</robot>", '<link name="camera"/><joint name="fc" type="fixed"><parent link="l1"/><child link="camera"/></joint></robot>')
+    assert comoto.Robot.from_urdf_string(camera).tip_link == "tool0"
+    # Two frames at the same depth of the same chain, or two actuated branches, are ambiguous.
+    twin = text.replace("</robot>", '<link name="tcp"/><joint name="fx" type="fixed"><parent link="flange"/><child link="tcp"/></joint></robot>')
+    with pytest.raises(comoto.URDFError, match="candidates are 'tool0', 'tcp'"):
+        comoto.Robot.from_urdf_string(twin)
+    branch = text.replace("</robot>", '<link name="arm2"/><joint name="j3" type="revolute"><parent link="l1"/><child link="arm2"/>'
+                                       '<axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>')
+    with pytest.raises(comoto.URDFError, match="candidates are 'arm2', 'tool0'"):
+        comoto.Robot.from_urdf_string(branch)
+
+
+def test_missing_or_malformed_file_names_it(tmp_path):
     with pytest.raises(comoto.URDFError, match="nowhere.urdf"):
         comoto.Robot.from_urdf(tmp_path / "nowhere.urdf")
+    (tmp_path / "broken.urdf").write_text('<robot name="r"><link name="a"/>')
+    with pytest.raises(comoto.URDFError, match=r"broken.urdf': robot: malformed URDF"):
+        comoto.Robot.from_urdf(tmp_path / "broken.urdf")
 
 
 def test_unknown_base_or_tip_link():

@@ -76,14 +76,21 @@ class Robot:
             Folder of each package that ``package://NAME/...`` mesh paths name. A path that
             leaves its package's folder is refused. ROS is never asked.
         base_link, tip_link : str, optional
-            Ends of the actuated chain; by default the root link and the single leaf below it.
+            Ends of the actuated chain. By default the root link, and the leaf at the end of the
+            longest path of actuated joints below it: fixed frames beside the chain (a
+            ROS-Industrial ``base``) or along it are not ends of their own, and of frames at the
+            end of the same joints the deepest is the tip (``flange`` -> ``tool0``). Leaves at
+            the ends of different actuated paths are an error that lists them.
         """
         path = Path(path)
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as error:
             raise URDFError(f"file '{path}': {error.strerror if isinstance(error, OSError) else error}") from None
-        return cls.from_urdf_string(text, base_dir=path.parent, package_paths=package_paths, base_link=base_link, tip_link=tip_link)
+        try:
+            return cls.from_urdf_string(text, base_dir=path.parent, package_paths=package_paths, base_link=base_link, tip_link=tip_link)
+        except URDFError as error:  # named with its file
+            raise type(error)(f"'{path}': {error}") from None
 
     @classmethod
     def from_urdf_string(cls, text, base_dir=".", package_paths=None, base_link=None, tip_link=None):
@@ -124,7 +131,8 @@ class Robot:
 
     @property
     def link_names(self):
-        """Every link, base first, each after its parent."""
+        """Every link: the chain's from the base to the tip, then the links off it (each after its
+        parent)."""
         return list(self._core.link_names)
 
     @property
@@ -203,4 +211,4 @@ class Robot:
         return self._urdf
 
     def __repr__(self):
-        return f"Robot({self.name!r}, dof={self.dof}, {self.link_names[0]!r} -> {self.link_names[-1]!r})"
+        return f"Robot({self.name!r}, dof={self.dof}, {self.link_names[0]!r} -> {self.tip_link!r})"

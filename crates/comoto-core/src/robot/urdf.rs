@@ -47,32 +47,21 @@ impl Robot {
             Some(name) => tree.index(name, "base_link")?,
             None => single(&tree.roots(), &urdf, "root link (pass base_link)")?,
         };
-        let order = tree.subtree(base);
+        let below = tree.subtree(base);
         let tip = match &options.tip_link {
             Some(name) => {
                 let tip = tree.index(name, "tip_link")?;
-                if !order.contains(&tip) {
+                if !below.contains(&tip) {
                     return Err(Error::argument("tip_link", format!("link '{name}' is not below base link '{}'", urdf.links[base].name)));
                 }
                 tip
             }
-            None => {
-                let leaves: Vec<_> = order.iter().copied().filter(|&l| tree.children[l].is_empty()).collect();
-                single(&leaves, &urdf, "leaf link (pass tip_link)")?
-            }
+            None => default_tip(&tree, &urdf, base, &below)?,
         };
-
-        // The chain's movable joints, base first.
-        let mut chain = Vec::new();
-        let mut link = tip;
-        while link != base {
-            let j = tree.parent_joint[link].expect("links below the base have a parent joint");
-            if urdf.joints[j].joint_type != JointType::Fixed {
-                chain.push(j);
-            }
-            link = tree.link_of(&urdf.joints[j].parent.link);
-        }
-        chain.reverse();
+        let chain = tree.actuated_path(&urdf, base, tip);
+        // The chain's links in order, then the links off it (each after its parent).
+        let on_chain = tree.path(base, tip);
+        let order: Vec<usize> = on_chain.iter().copied().chain(below.iter().copied().filter(|l| !on_chain.contains(l))).collect();
 
         let new_index: HashMap<usize, usize> = order.iter().enumerate().map(|(new, &old)| (old, new)).collect();
         let mut joints = Vec::with_capacity(chain.len());
@@ -107,6 +96,8 @@ struct Tree {
     index: HashMap<String, usize>,
     names: Vec<String>,
     parent_joint: Vec<Option<usize>>,
+    /// The parent link of each joint.
+    parents: Vec<usize>,
     children: Vec<Vec<usize>>,
 }
 
@@ -125,6 +116,7 @@ impl Tree {
         let mut parent_joint: Vec<Option<usize>> = vec![None; n];
         let mut children = vec![Vec::new(); n];
         let mut joint_names = HashMap::new();
+        let mut parents = Vec::with_capacity(urdf.joints.len());
         for (j, joint) in urdf.joints.iter().enumerate() {
             let element = format!("joint '{}'", joint.name);
             if joint_names.insert(joint.name.as_str(), j).is_some() {
@@ -139,9 +131,10 @@ impl Tree {
                 return Err(Error::urdf(element, format!("link '{}' already has parent joint '{}'", joint.child.link, urdf.joints[other].name)));
             }
             parent_joint[child] = Some(j);
+            parents.push(parent);
             children[parent].push(child);
         }
-        let tree = Self { index, names: urdf.links.iter().map(|l| l.name.clone()).collect(), parent_joint, children };
+        let tree = Self { index, names: urdf.links.iter().map(|l| l.name.clone()).collect(), parent_joint, parents, children };
         // Every link reachable from a root, or it sits on a cycle.
         let mut reached = vec![false; n];
         for root in tree.roots() {
@@ -170,6 +163,28 @@ impl Tree {
         order
     }
 
+    /// The links from `base` down to `link` (below it), in order.
+    fn path(&self, base: usize, link: usize) -> Vec<usize> {
+        let mut path = vec![link];
+        let mut l = link;
+        while l != base {
+            l = self.parent_of(l).expect("links below the base have a parent");
+            path.push(l);
+        }
+        path.reverse();
+        path
+    }
+
+    /// The movable joints from `base` down to `link`, base first.
+    fn actuated_path(&self, urdf: &urdf_rs::Robot, base: usize, link: usize) -> Vec<usize> {
+        let joints = self.path(base, link).into_iter().skip(1).map(|l| self.parent_joint[l].expect("below the base"));
+        joints.filter(|&j| urdf.joints[j].joint_type != JointType::Fixed).collect()
+    }
+
+    fn parent_of(&self, link: usize) -> Option<usize> {
+        self.parent_joint[link].map(|j| self.parents[j])
+    }
+
     fn link_of(&self, name: &str) -> usize {
         self.index[name]
     }
@@ -178,6 +193,24 @@ impl Tree {
         self.index.get(name).copied().ok_or_else(|| Error::UnknownLink { name: name.to_owned(), known: self.names.clone() })
             .map_err(|e| Error::argument(argument, e.to_string()))
     }
+}
+
+/// The end of the chain when no `tip_link` is given: the leaf at the end of the longest path of
+/// actuated joints below `base`. Leaves whose actuated joints all lie on another leaf's path are
+/// frames on that chain (a ROS-Industrial `base` or `flange`), not ends of their own; leaves with
+/// the same actuated joints are told apart by depth (`flange` -> `tool0` ends at `tool0`). Two
+/// leaves at the ends of different actuated paths, or as deep on the same one, are an error that
+/// lists them.
+fn default_tip(tree: &Tree, urdf: &urdf_rs::Robot, base: usize, below: &[usize]) -> Result<usize> {
+    let leaves: Vec<usize> = below.iter().copied().filter(|&l| tree.children[l].is_empty()).collect();
+    let paths: Vec<Vec<usize>> = leaves.iter().map(|&l| tree.actuated_path(urdf, base, l)).collect();
+    let extends = |long: &[usize], short: &[usize]| long.len() > short.len() && long.starts_with(short);
+    let ends: Vec<usize> = (0..leaves.len()).filter(|&i| !paths.iter().any(|p| extends(p, &paths[i]))).collect();
+    let distinct = ends.iter().any(|&i| paths[i] != paths[ends[0]]);
+    let deepest = ends.iter().map(|&i| tree.path(base, leaves[i]).len()).max().unwrap_or(0);
+    let candidates: Vec<usize> =
+        ends.iter().copied().filter(|&i| distinct || tree.path(base, leaves[i]).len() == deepest).map(|i| leaves[i]).collect();
+    single(&candidates, urdf, "leaf link (pass tip_link)")
 }
 
 fn single(candidates: &[usize], urdf: &urdf_rs::Robot, what: &str) -> Result<usize> {
