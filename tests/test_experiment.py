@@ -260,3 +260,14 @@ def test_evaluate_closed_loop_end_to_end(tmp_path, monkeypatch):
     assert len(loop["steps"]["time"]) == len(loop["steps"]["solve_time"]) >= loop["replans"]
     for name in ("closed_loop_one.png", "solve_times_one.png", "separation_one.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_demo_loads_another_arm_with_its_packages_and_names_the_flags(reference_dir, capsys):
+    urdf = str(reference_dir / "tesseract/support/urdf/abb_irb2400.urdf")
+    assert main(["demo", "--urdf", urdf, "--package", f"tesseract={reference_dir / 'tesseract'}"]) == 0
+    assert "Robot('abb_irb2400', dof=6, 'base_link' -> 'tool0')" in capsys.readouterr().out
+    assert main(["demo", "--urdf", urdf, "--tip", "hand"]) == 2
+    assert "--tip: unknown link 'hand'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["evaluate", "--jobs", "0"])
+    assert "--jobs: expected an integer of at least 1, got 0" in capsys.readouterr().err

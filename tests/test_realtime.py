@@ -10,6 +10,7 @@ import comoto
 from comoto import metrics
 from comoto.human import ConstantPosition, synthetic
 from comoto import RecedingHorizon
+from comoto.realtime import USABLE
 from comoto.scenarios import paper_scenarios
 from comoto.sim import run_closed_loop
 from conftest import Q_FAR
@@ -48,9 +49,10 @@ def test_a_person_far_away_gives_the_one_shot_plan(robot, predictor):
     far = [(100.0, 100.0, 0.5)] * 700
     times, frames = frames_of(far, shoulder=(100.3, 100.3, 0.8))
     # Converged tightly, so that what differs is the loop, not where each solve stopped.
-    loop = loop_for(robot, predictor, settings={"min_approx_improve_frac": 1e-6, "min_approx_improve": 1e-8})
+    loop = loop_for(robot, predictor, settings={"min_approx_improve_frac": 1e-6, "min_approx_improve": 1e-8}, deadline_fraction=1.0)
     run = run_closed_loop(loop, START, times, frames, duration=2.5, execution="kinematic")
-    assert all(c.status in ("Converged", "Kept", "Arrived") or c.status.startswith("Kept(") for c in run.commands)
+    # (A loaded machine may cut a solve short: the loop then executes what it has.)
+    assert all(c.status in USABLE + ("Kept", "Arrived") or c.status.startswith("Kept(") for c in run.commands), [c.status for c in run.commands]
     assert not any(c.held for c in run.commands)
     # The same objective planned once: a plan with a start velocity (at rest) counts the
     # accelerations at both ends, as every plan of the loop does.

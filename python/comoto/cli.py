@@ -10,11 +10,35 @@ from .errors import ComotoError
 from .robot import Robot
 
 
+#: Argument names in the library's messages, and the flags that set them here.
+_FLAGS = {"pass tip_link": "pass --tip", "pass base_link": "pass --base", "tip_link:": "--tip:", "base_link:": "--base:"}
+
+
+def _package(text):
+    name, sep, folder = text.partition("=")
+    if not (sep and name and folder):
+        raise argparse.ArgumentTypeError(f"expected NAME=DIR, got {text!r}")
+    return name, folder
+
+
+def _positive(text):
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer of at least 1, got {text}")
+    return value
+
+
 def _demo(args):
     """Load a robot and print its tip pose at a configuration."""
-    robot = Robot.from_urdf(args.urdf, tip_link=args.tip) if args.urdf else Robot.iiwa14()
+    try:
+        robot = Robot.from_urdf(args.urdf, package_paths=dict(args.package), base_link=args.base, tip_link=args.tip) if args.urdf else Robot.iiwa14()
+    except ComotoError as error:
+        message = str(error)
+        for name, flag in _FLAGS.items():
+            message = message.replace(name, flag)
+        raise type(error)(message) from None
     q = np.zeros(robot.dof) if args.q is None else np.array(args.q, dtype=float)
-    pose = robot.fk(q, robot.link_names[-1] if args.tip is None else args.tip)
+    pose = robot.fk(q, robot.tip_link)
     print(robot)
     print("joints:", ", ".join(robot.joint_names))
     print("q:", np.array2string(q, precision=4))
@@ -126,7 +150,10 @@ def main(argv=None):
     commands = parser.add_subparsers(dest="command", required=True)
     demo = commands.add_parser("demo", help="load a robot (the built-in iiwa by default) and print its tip pose")
     demo.add_argument("--urdf", help="a URDF file instead of the built-in iiwa")
-    demo.add_argument("--tip", help="tip link of the chain")
+    demo.add_argument("--package", type=_package, action="append", default=[], metavar="NAME=DIR",
+                      help="where package://NAME/... mesh paths point (repeatable)")
+    demo.add_argument("--base", help="first link of the chain (default: the root)")
+    demo.add_argument("--tip", help="last link of the chain (default: the end of the longest chain of actuated joints)")
     demo.add_argument("--q", type=float, nargs="+", help="joint values (rad); zeros by default")
     demo.set_defaults(run=_demo)
     run = commands.add_parser("evaluate", help="run the paper's experiment: three scenarios, CoMOTO and four baselines, the table")
@@ -142,7 +169,7 @@ def main(argv=None):
                      help="also run receding-horizon CoMOTO at 20 Hz with the GMM, constant-position and current-frame predictors "
                           "(and, by default, the scenarios where the person changes what they do)")
     run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--jobs", type=int, default=1, help="trials run in parallel processes (default: 1)")
+    run.add_argument("--jobs", type=_positive, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")
     run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
     run.set_defaults(run=_evaluate)
