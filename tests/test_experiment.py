@@ -142,7 +142,7 @@ def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
     assert results["scenarios"]["two"]["nominal"]["nom"]["mean"] is None  # undefined for the Nominal itself
     assert set(results["scenarios"]["two"]) == {"comoto", "nominal", "speed-adjusted", "legible", "dist-vis"}
     comoto_dst = results["scenarios"]["two"]["comoto"]["dst"]
-    assert len(comoto_dst["values"]) == 2 and comoto_dst["sd"] == pytest.approx(np.std(comoto_dst["values"]))
+    assert len(comoto_dst["values"]) == 2 and comoto_dst["sd"] == pytest.approx(np.std(comoto_dst["values"], ddof=1))
     assert results["scenarios"]["two"]["nominal"]["goal_reached"]["mean"] == 1.0
     assert [f["human"] for f in results["failures"]] == [7] and "at: expected a frame index" in results["failures"][0]["reason"]
     assert set(results["stats"]["two"]) == {"dst", "vis", "leg", "leg_cc", "nom"}

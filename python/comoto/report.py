@@ -84,7 +84,7 @@ def markdown(summary, stats):
     lines = ["| scenario | approach | " + " | ".join(name for _, name in COLUMNS) + " |", "|---" * (2 + len(COLUMNS)) + "|"]
     for scenario, approach, cells in rows(summary, stats):
         lines.append(f"| {scenario} | {approach} | " + " | ".join(f"**{t}**" if best else t for t, best in cells) + " |")
-    return "\n".join(lines) + "\n\n(*) / (**): better than every other approach, Tukey HSD p < 0.05 / 0.01 after a significant repeated-measures ANOVA.\n"
+    return "\n".join(lines) + "\n\n(*) / (**): better than every other approach, paired t-tests by person with Holm's correction p < 0.05 / 0.01, after a significant repeated-measures ANOVA. ± is the sample SD over the people.\n"
 
 
 def write_csv(path, summary):
