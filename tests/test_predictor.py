@@ -141,3 +141,24 @@ def test_evaluation_scores_only_what_follows_the_observation():
     assert figures["palm_ade"] == pytest.approx(0.1) and figures["palm_fde"] == pytest.approx(0.1)
     assert figures["coverage_95"] == 0.0 and figures["classification_accuracy"] == 1.0
     assert figures["scored_samples"].startswith("1 to 19")
+
+
+def test_predict_eval_cross_validates_beside_the_constant_position_reference(recorded_dir, tmp_path, capsys):
+    import json
+
+    from comoto.cli import main
+
+    out = tmp_path / "figures.json"
+    assert main(["predict-eval", "--train", str(recorded_dir), "--test", str(recorded_dir), "--folds", "2", "--n-train", "30",
+                 "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "fold 2/2" in printed and "constant position" in printed
+    figures = json.loads(out.read_text())
+    assert figures["folds"] == 2 and len(figures["per_fold"]["gmm"]) == 2
+    # Each reach is a test reach once: the folds' test sets make up the folder.
+    assert sum(f["n_test"] for f in figures["per_fold"]["gmm"]) == sum(f["n_test"] for f in figures["per_fold"]["constant-position"])
+    assert figures["per_fold"]["constant-position"][0]["classification_accuracy"] is None
+    for name in ("gmm", "constant-position"):
+        assert 0 < figures["summary"][name]["palm_fde"]["mean"] < 0.5
+    assert main(["predict-eval", "--train", str(recorded_dir), "--test", str(recorded_dir), "--folds", "1"]) == 2
+    assert "--folds: cross-validation over one folder needs at least 2 folds" in capsys.readouterr().err

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 
 from . import __version__
-from .errors import ComotoError
+from .errors import ComotoError, InputError
 from .robot import Robot
 
 
@@ -47,46 +47,66 @@ def _demo(args):
     return 0
 
 
-def _training_and_test(train_dir, test_dir, n_train):
-    """Up to ``n_train`` reaches to train on and the reaches to test on. From one folder, every
-    fourth motion (by trajectory number) is held out for testing."""
+def _folds(train_dir, test_dir, n_train, k, seed):
+    """``[(training reaches, test reaches)]``: one pair from two folders, or ``k`` folds by
+    trajectory over one (each reach a test reach once), each training set cut to ``n_train``."""
     from pathlib import Path
+
+    from sklearn.model_selection import KFold
 
     from .human import load_recorded
 
-    train, problems = load_recorded(train_dir)
-    for p in problems:
-        print(f"skipped {p.path.name}: {p.reason}", file=sys.stderr)
-    if Path(train_dir).resolve() == Path(test_dir).resolve():
-        test = train[3::4]
-        train = [m for i, m in enumerate(train) if i % 4 != 3]
-    else:
-        test, problems = load_recorded(test_dir)
+    def load(folder):
+        motions, problems = load_recorded(folder)
         for p in problems:
             print(f"skipped {p.path.name}: {p.reason}", file=sys.stderr)
-    return train[:n_train], test
+        return motions
+
+    train = load(train_dir)
+    if Path(train_dir).resolve() != Path(test_dir).resolve():
+        return [(train[:n_train], load(test_dir))]
+    if k < 2:
+        raise InputError(f"--folds: cross-validation over one folder needs at least 2 folds, got {k}")
+    splits = KFold(n_splits=k, shuffle=True, random_state=seed).split(train)
+    return [([train[i] for i in fit][:n_train], [train[i] for i in held]) for fit, held in splits]
 
 
 def _predict_eval(args):
-    """Train the reach predictor by the paper's recipe and report its figures on unseen reaches."""
+    """Train the reach predictor by the paper's recipe and report its figures on unseen reaches,
+    beside the constant-position reference, over folds."""
     import json
     import time
 
-    from .human import ReachPredictor, evaluate_predictor
+    from .human import ConstantPosition, ReachPredictor, evaluate_predictor
 
-    train, test = _training_and_test(args.train, args.test, args.n_train)
-    motions = train + [m.still() for m in train]
-    print(f"training on {len(train)} reaching and {len(train)} still motions ({args.mode}), testing on {len(test)} reaches")
-    started = time.perf_counter()
-    predictor = ReachPredictor(mode=args.mode, random_state=args.seed).fit(motions)
-    print(f"fitted in {time.perf_counter() - started:.1f} s: {len(predictor.classes_)} classes")
-    figures = evaluate_predictor(predictor, test)
-    for name, value in figures.items():
-        unit = " m" if name.endswith(("ade", "fde")) else ""
-        print(f"{name:>24s}: {value:.4f}{unit}" if isinstance(value, float) else f"{name:>24s}: {value}")
+    folds = _folds(args.train, args.test, args.n_train, args.folds, args.seed)
+    figures = {"gmm": [], "constant-position": []}
+    for k, (train, test) in enumerate(folds, start=1):
+        started = time.perf_counter()
+        predictor = ReachPredictor(mode=args.mode, random_state=args.seed).fit(train + [m.still() for m in train])
+        fit_s = time.perf_counter() - started
+        reference = ConstantPosition().fit(train)
+        for name, model in (("gmm", predictor), ("constant-position", reference)):
+            figures[name].append({**evaluate_predictor(model, test), **({"fit_s": fit_s} if name == "gmm" else {})})
+        print(f"fold {k}/{len(folds)}: trained on {len(train)} reaches and their still versions ({args.mode}, "
+              f"{len(predictor.classes_)} classes, {fit_s:.1f} s), tested on {len(test)}")
+    summary = {}
+    for name, runs in figures.items():
+        summary[name] = {}
+        for metric in runs[0]:
+            values = [r[metric] for r in runs]
+            if isinstance(values[0], float):
+                summary[name][metric] = {"mean": float(np.mean(values)), "sd": float(np.std(values, ddof=1)) if len(values) > 1 else 0.0}
+    print(f"\n{'':>24s}  {'GMM':>16s}  {'constant position':>17s}   (mean ± SD over {len(folds)} fold(s); {figures['gmm'][0]['scored_samples']})")
+    for metric, stat in summary["gmm"].items():
+        cells = []
+        for name in figures:
+            s_ = summary[name].get(metric)
+            cells.append("n/a" if s_ is None else f"{s_['mean']:.4f} ± {s_['sd']:.4f}")
+        print(f"{metric:>24s}  {cells[0]:>16s}  {cells[1]:>17s}")
     if args.json:
         with open(args.json, "w") as out:
-            json.dump({"mode": args.mode, "seed": args.seed, "n_train": len(train), **figures}, out, indent=2)
+            json.dump({"mode": args.mode, "seed": args.seed, "folds": len(folds), "summary": summary, "per_fold": figures}, out, indent=2)
     return 0
 
 
@@ -175,7 +195,8 @@ def main(argv=None):
     run.set_defaults(run=_evaluate)
     evaluate = commands.add_parser("predict-eval", help="train the motion predictor on recorded reaches and evaluate it on unseen ones")
     evaluate.add_argument("--train", required=True, help="folder of recorded motions to train on")
-    evaluate.add_argument("--test", required=True, help="folder of recorded motions to test on (the same folder holds out every fourth)")
+    evaluate.add_argument("--test", required=True, help="folder of recorded motions to test on (the same folder: cross-validation by trajectory)")
+    evaluate.add_argument("--folds", type=_positive, default=5, help="folds when --train and --test are one folder (default: 5)")
     evaluate.add_argument("--json", help="also write the figures to this JSON file")
     evaluate.add_argument("--mode", choices=["labelled", "online"], default="labelled", help="how the library is grown (default: labelled)")
     evaluate.add_argument("--n-train", type=int, default=100, help="reaching motions to train on (each also gives a still one)")

@@ -18,7 +18,8 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
     ``palm_ade``, ``palm_fde``, ``elbow_ade``, ``elbow_fde`` (m): mean and final displacement of the
     predicted mean; ``coverage_95``: fraction of true arm-joint positions inside the predicted 95 %
     ellipsoid; ``classification_accuracy``: each motion classified as a reach and its still version
-    (final pose held) as still; ``n_test``; ``scored_samples``, which samples these count.
+    (final pose held) as still, for predictors that classify (``None`` otherwise); ``n_test``;
+    ``scored_samples``, which samples these count.
 
     Only samples strictly after the last observed frame count: the first predicted sample is that
     frame, which a predictor knows, and scoring it would flatter every figure.
@@ -41,8 +42,9 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
         d = truth[1:] - prediction.means[1:, :4]
         m2 = np.einsum("tja,tjab,tjb->tj", d, np.linalg.inv(prediction.covariances[1:, :4]), d)
         inside.append(m2 <= CHI2_95)
-        correct.append(predictor.classify(motion.frames[:n_obs]) == "reach")
-        correct.append(predictor.classify(motion.still().frames[:n_obs]) == "still")
+        if hasattr(predictor, "classify"):
+            correct.append(predictor.classify(motion.frames[:n_obs]) == "reach")
+            correct.append(predictor.classify(motion.still().frames[:n_obs]) == "still")
     palm, elbow = np.array(palm), np.array(elbow)
     return {
         "palm_ade": float(palm.mean()),
@@ -50,7 +52,7 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
         "elbow_ade": float(elbow.mean()),
         "elbow_fde": float(elbow[:, -1].mean()),
         "coverage_95": float(np.mean(inside)),
-        "classification_accuracy": float(np.mean(correct)),
+        "classification_accuracy": float(np.mean(correct)) if correct else None,
         "n_test": len(motions),
         "scored_samples": f"1 to {horizon - 1} of the prediction ({dt:g} to {(horizon - 1) * dt:g} s after the last observed frame)",
     }

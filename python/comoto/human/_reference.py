@@ -30,13 +30,16 @@ class ConstantPosition(BaseEstimator):
         Frames between the window ends sampled from each training motion.
     skeleton : Skeleton, optional
         Extends the arm to the 11 body joints (and places it in the world).
+    n_observed : int
+        Frames it is evaluated from, as the GMM predictor (only the last one matters).
     """
 
-    def __init__(self, covariance="residual", max_horizon_s=3.0, window_step=10, skeleton=None):
+    def __init__(self, covariance="residual", max_horizon_s=3.0, window_step=10, skeleton=None, n_observed=100):
         self.covariance = covariance
         self.max_horizon_s = max_horizon_s
         self.window_step = window_step
         self.skeleton = skeleton
+        self.n_observed = n_observed
 
     def fit(self, motions, y=None):
         """Measure the displacement of every arm joint over each horizon on ``motions``."""
