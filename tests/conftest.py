@@ -1,10 +1,15 @@
-"""Shared fixtures: the reference robot descriptions beside the repository, when present."""
+"""Shared fixtures: the reference robot descriptions beside the repository, when present; headless
+rendering."""
 
+import os
 import threading
 from pathlib import Path
 
-import numpy as np
-import pytest
+# Offscreen rendering needs no display; set before any test module imports mujoco.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 REFERENCE = SHARED / "reference"

@@ -260,6 +260,30 @@ def test_evaluate_closed_loop_end_to_end(tmp_path, monkeypatch):
     assert len(loop["steps"]["time"]) == len(loop["steps"]["solve_time"]) >= loop["replans"]
     for name in ("closed_loop_one.png", "solve_times_one.png", "separation_one.png"):
         assert (out / name).stat().st_size > 0
+    # Every approach's executed motion is kept, and a replay renders it.
+    saved = comoto.Trajectory.from_json(out / "trajectories" / "one" / "120" / "comoto-closed-loop.json")
+    assert saved.times[-1] == pytest.approx(experiment.RUN_S) and saved.joint_names == tuple(comoto.Robot.iiwa14().joint_names)
+    video = tmp_path / "replay.gif"
+    assert main(["replay", str(out), "--scenario", "one", "--person", "120", "--approach", "comoto", "--approach", "comoto-closed-loop",
+                 "--fps", "2", "--size", "64x48", "--out", str(video)]) == 0
+    from PIL import Image
+
+    with Image.open(video) as gif:
+        # 11 frames of 0.5 s (GIF merges identical ones into one shown longer).
+        durations = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            durations.append(gif.info["duration"])
+        assert sum(durations) == 500 * (2 * experiment.RUN_S + 1) and gif.size == (128, 48)
+        gif.seek(0)
+        first = np.asarray(gif.convert("RGB"), dtype=float)
+        gif.seek(gif.n_frames - 1)
+        last = np.asarray(gif.convert("RGB"), dtype=float)
+    assert np.abs(first - last)[12:].mean() > 1.0  # below the caption, the robot and the person have moved
+    assert main(["replay", str(out), "--scenario", "one", "--person", "120", "--frame", "1.0", "--size", "64x48", "--out", str(tmp_path / "f.png")]) == 0
+    with Image.open(tmp_path / "f.png") as frame:
+        assert frame.size == (64, 48)
+    assert main(["replay", str(out), "--scenario", "one", "--person", "120", "--approach", "teleport"]) == 2
 
 
 def test_demo_loads_another_arm_with_its_packages_and_names_the_flags(reference_dir, capsys):

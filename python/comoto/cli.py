@@ -160,8 +160,56 @@ def _evaluate(args):
     print(report.terminal(summary, results["stats"], bold=sys.stdout.isatty()))
     if results["failures"]:
         print(f"\n{len(results['failures'])} trial(s) failed; see results.json")
-    print(f"\nwrote {out}/: results.json, table.md, table.csv, radar_*.png, separation_*.png" + (", closed_loop_*.png, solve_times_*.png" if args.closed_loop else ""))
+    print(f"\nwrote {out}/: results.json, table.md, table.csv, trajectories/, radar_*.png, separation_*.png" + (", closed_loop_*.png, solve_times_*.png" if args.closed_loop else ""))
     return 0
+
+
+def _replay(args):
+    """Render a trial of an ``evaluate`` run: a video, or one frame."""
+    import json
+    from pathlib import Path
+
+    from .robot import Robot
+    from .sim.replay import Scene, render_trial, write_video
+    from .trajectory import Trajectory
+
+    folder = Path(args.results) / "trajectories" / args.scenario / str(args.person)
+    if not folder.is_dir():
+        known = sorted(f"{p.parent.name}/{p.name}" for p in (Path(args.results) / "trajectories").glob("*/*"))
+        raise InputError(f"no trial {args.scenario}/{args.person} in folder '{args.results}' (it has: {', '.join(known) or 'none'})")
+    available = sorted(p.stem for p in folder.glob("*.json") if p.stem != "scene")
+    approaches = args.approach or ["comoto"]
+    missing = [a for a in approaches if a not in available]
+    if missing:
+        raise InputError(f"--approach: {', '.join(missing)} not in this trial (it has: {', '.join(available)})")
+    scene = json.loads((folder / "scene.json").read_text())
+    shown = Scene(**{k: (np.asarray(v) if isinstance(v, list) else v) for k, v in scene.items()})
+    motions = {a: Trajectory.from_json(folder / f"{a}.json") for a in approaches}
+    width, height = args.size
+    if args.frame is not None:
+        frames = render_trial(Robot.iiwa14(), motions, shown, [args.frame], width, height)
+        out = Path(args.out or f"{args.scenario}_{args.person}_{args.frame:g}s.png")
+        from PIL import Image
+
+        Image.fromarray(frames[0]).save(out)
+    else:
+        duration = min(m.times[-1] for m in motions.values())
+        times = np.arange(int(np.floor(duration * args.fps)) + 1) / args.fps
+        print(f"rendering {len(times)} frames of {', '.join(approaches)} ({width * len(approaches)} x {height})...")
+        frames = render_trial(Robot.iiwa14(), motions, shown, times, width, height)
+        out = write_video(args.out or f"{args.scenario}_{args.person}.mp4", frames, args.fps)
+    print(f"wrote {out}")
+    return 0
+
+
+def _size(text):
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, got {text!r}") from None
+    if width < 16 or height < 16:
+        raise argparse.ArgumentTypeError(f"expected at least 16x16 pixels, got {text!r}")
+    return width, height
 
 
 def main(argv=None):
@@ -202,6 +250,16 @@ def main(argv=None):
     evaluate.add_argument("--n-train", type=int, default=100, help="reaching motions to train on (each also gives a still one)")
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.set_defaults(run=_predict_eval)
+    replay = commands.add_parser("replay", help="render a trial of an evaluate run: the robot, the person and the prediction (MP4, or GIF)")
+    replay.add_argument("results", help="an output folder of comoto evaluate")
+    replay.add_argument("--scenario", required=True)
+    replay.add_argument("--person", required=True, type=int, help="the person's trajectory number")
+    replay.add_argument("--approach", action="append", help="approaches side by side (repeatable; default: comoto)")
+    replay.add_argument("--frame", type=float, help="write the frame at this time (s after the observation) as PNG instead")
+    replay.add_argument("--fps", type=_positive, default=20, help="frames per second (default: 20)")
+    replay.add_argument("--size", type=_size, default=(480, 360), help="pixels per approach, WIDTHxHEIGHT (default: 480x360)")
+    replay.add_argument("--out", help="the file to write (default: <scenario>_<person>.mp4, .gif without an MP4 encoder)")
+    replay.set_defaults(run=_replay)
     args = parser.parse_args(argv)
     try:
         return args.run(args)

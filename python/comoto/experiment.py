@@ -15,6 +15,7 @@ from .planner import Planner, Weights
 from .prediction import HumanPrediction
 from .realtime import RecedingHorizon
 from .robot import Robot
+from .trajectory import Trajectory
 from .scenarios import CLOSED_LOOP_APPROACHES
 
 #: Joint limits of the paper's runs: its start breaks the iiwa description's limits on a4 and a6.
@@ -220,8 +221,9 @@ class Experiment:
 
     def trial(self, scenario, spec):
         """Metrics of every approach of ``scenario`` against the person ``spec``, measured on what
-        was executed, and the separation over time of each: ``({approach: {metric: value}},
-        {approach: array})``."""
+        was executed, the separation over time of each, and what a replay shows:
+        ``({approach: {metric: value}}, {approach: array}, recording)``; the recording holds each
+        approach's executed motion at 100 Hz and the scene (:meth:`recording`)."""
         plans = self.plan(scenario, spec)
         planners = self.planners(scenario.limits)
         execution = self.execution_of(scenario)
@@ -232,7 +234,7 @@ class Experiment:
         _, ee_nominal = metrics.body_points(self.robot, self.points, plans.nominal.trajectory.positions)
         evaluate = {"nominal": Weights(distance=None, visibility=None, legibility=None, smoothness=None),
                     "legibility": Weights(distance=None, visibility=None, nominal=None, smoothness=None)}
-        out, separations = {}, {}
+        out, separations, executed = {}, {}, {}
         for name in self.approaches(scenario):
             if name in CLOSED_LOOP_APPROACHES:
                 motion, q, measured, plan_time, status = self.run_closed_loop(name, scenario, plans, execution)
@@ -241,6 +243,8 @@ class Experiment:
                 plan_time, status = result.solve_time, result.status
                 motion, q, measured = self.run_motion(name, result.trajectory, truth, execution)
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, truth, plans.target)
+            times = np.arange(len(q)) / metrics.HUMAN_HZ
+            executed[name] = Trajectory(times, q, self.robot.joint_names, velocities=motion(times, 1))
             m["protective_breaks"], m["person_intrusion_time"] = metrics.protective_breaks(self.robot, self.points, q, truth, separations[name])
             m["time_to_goal"] = float("nan") if measured["goal_time"] is None else measured["goal_time"]
             # Legibility over the whole motion to the real goal, at the planner's number of waypoints;
@@ -261,7 +265,16 @@ class Experiment:
             m.update((k, v) for k, v in measured.items() if k != "goal_time")
             m["status"] = status
             out[name] = {k: v for k, v in m.items() if k in scenario.metrics or k in ("status", "steps")}
-        return out, separations
+        return out, separations, {"motions": executed, "scene": self.recording(scenario, plans)}
+
+    @staticmethod
+    def recording(scenario, plans):
+        """What a replay of a trial shows besides the robot: the person (100 Hz, base frame), the
+        predicted palm, the goal, the target and the floor, as plain lists."""
+        palm = plans.human.joint("right_palm")
+        return {"person": plans.ground_truth.tolist(), "prediction_means": plans.human.means[:, palm].tolist(),
+                "prediction_covariances": plans.human.covariances[:, palm].tolist(), "goal": plans.goal.tolist(),
+                "target": plans.target.tolist(), "floor_z": float(-scenario.robot_base[2])}
 
 
 def dumps(results):
@@ -303,12 +316,17 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
     def record(done, scenario, spec, outcome):
         label = f"[{done}/{len(tasks)}] {scenario.name}, person {spec.trajectory}"
         try:
-            trial, separation = outcome()
+            trial, separation, recording = outcome()
         except Exception as error:  # a failed trial is data, not the end of the run
             results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "reason": f"{type(error).__name__}: {error}"})
             progress(f"{label}: FAILED ({error})")
         else:
             results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "approaches": trial})
+            folder = out_dir / "trajectories" / scenario.name / str(spec.trajectory)
+            folder.mkdir(parents=True, exist_ok=True)
+            for approach, motion in recording["motions"].items():
+                motion.to_json(folder / f"{approach}.json")
+            (folder / "scene.json").write_text(json.dumps(recording["scene"]))
             separations.setdefault(scenario.name, []).append(separation)
             for approach, values in trial.items():
                 if values["status"] != "Converged":

@@ -81,7 +81,7 @@ class Trajectory:
 
     def to_json(self, path):
         """Write :meth:`to_joint_trajectory` to ``path``, with the start time."""
-        Path(path).write_text(json.dumps({"start_time": float(self.times[0]), **self.to_joint_trajectory()}, indent=1))
+        Path(path).write_text(json.dumps({"start_time": float(self.times[0]), **self.to_joint_trajectory()}))
 
     @classmethod
     def from_json(cls, path):
