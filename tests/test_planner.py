@@ -262,3 +262,27 @@ def test_a_plan_can_start_while_the_robot_moves(person):
     # Towards a3's limit, which it starts at: no waypoints can help, and the status says why.
     towards = planner.plan(scenario.start, scenario.goal, person, target_object=TARGET, start_velocity=-moving)
     assert towards.status.startswith("LimitsInfeasible") and "the start velocity takes joint" in towards.status
+
+
+def test_comoto_plan_on_the_shipped_example_writes_a_plan_within_limits_that_reaches_the_goal(tmp_path, capsys):
+    import json
+    import tomllib
+
+    from comoto.cli import main
+    from comoto.plan_file import EXAMPLE
+
+    out = tmp_path / "plan.json"
+    assert main(["plan", str(EXAMPLE), "--out", str(out)]) == 0
+    plan = json.loads(out.read_text())
+    assert plan["status"] == "Converged" and {"distance", "collision", "smoothness"} <= set(plan["costs"])
+    (tmp_path / "p.json").write_text(json.dumps(plan["trajectory"]))
+    trajectory = comoto.Trajectory.from_json(tmp_path / "p.json")
+    robot = comoto.Robot.iiwa14()
+    trajectory.check_limits(robot.lower_limits, robot.upper_limits, robot.velocity_limits)
+    problem = tomllib.loads(EXAMPLE.read_text())
+    np.testing.assert_array_equal(trajectory.positions[-1], problem["plan"]["goal"])
+    np.testing.assert_array_equal(trajectory.positions[0], problem["plan"]["start"])
+    bad = tmp_path / "bad.toml"
+    bad.write_text(EXAMPLE.read_text().replace('shape = "box"', 'shape = "cone"'))
+    assert main(["plan", str(bad), "--out", str(out)]) == 2
+    assert "obstacles[0].shape' must be box, sphere, cylinder or capsule" in capsys.readouterr().err

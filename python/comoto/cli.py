@@ -164,6 +164,24 @@ def _evaluate(args):
     return 0
 
 
+def _plan(args):
+    """Plan one problem from a TOML file and write the plan."""
+    import json
+    from pathlib import Path
+
+    from .plan_file import load_and_plan
+
+    planner, result = load_and_plan(args.problem)
+    out = Path(args.out)
+    document = {"status": result.status, "success": result.success, "objective": result.objective, "costs": result.costs,
+                "iterations": result.iterations, "solve_time": result.solve_time, "trajectory": result.trajectory.to_joint_trajectory()}
+    out.write_text(json.dumps(document, indent=1))
+    print(f"{result.status} in {result.solve_time * 1e3:.1f} ms ({result.iterations} iterations); costs: "
+          + ", ".join(f"{k} {v:.4g}" for k, v in result.costs.items()))
+    print(f"wrote {out}")
+    return 0 if result.success else 1
+
+
 def _replay(args):
     """Render a trial of an ``evaluate`` run: a video, or one frame."""
     import json
@@ -250,6 +268,10 @@ def main(argv=None):
     evaluate.add_argument("--n-train", type=int, default=100, help="reaching motions to train on (each also gives a still one)")
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.set_defaults(run=_predict_eval)
+    plan = commands.add_parser("plan", help="plan one problem from a TOML file (comoto/data/example-plan.toml shows the format)")
+    plan.add_argument("problem", help="the problem's TOML file")
+    plan.add_argument("--out", default="plan.json", help="where to write the plan (default: plan.json)")
+    plan.set_defaults(run=_plan)
     replay = commands.add_parser("replay", help="render a trial of an evaluate run: the robot, the person and the prediction (MP4, or GIF)")
     replay.add_argument("results", help="an output folder of comoto evaluate")
     replay.add_argument("--scenario", required=True)
