@@ -5,7 +5,7 @@ geometry and optimizer live in a Rust core (:mod:`comoto._core`); this package i
 """
 
 from ._core import __version__
-from .errors import ComotoError, GeometryError, InputError, MeshError, UnknownLinkError, URDFError
+from .errors import ComotoError, GeometryError, InputError, InputTypeError, MeshError, UnknownLinkError, URDFError
 from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
 from .planner import PlanResult, Planner, Weights
 from .prediction import SKELETON_JOINTS, HumanPrediction
@@ -36,6 +36,7 @@ __all__ = [
     "URDFError",
     "MeshError",
     "InputError",
+    "InputTypeError",
     "UnknownLinkError",
     "GeometryError",
 ]

@@ -2,16 +2,19 @@
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, InputTypeError
 
 
 def as_float_array(value, name, ndim=None, shape=None):
-    """``value`` as a float array, checked for dimensions, shape (``None`` entries are free) and
-    finiteness."""
+    """``value`` as a float array, checked for type (real numbers), dimensions, shape (``None``
+    entries are free) and finiteness."""
     try:
-        array = np.asarray(value, dtype=float)
+        array = np.asarray(value)
+        if array.dtype.kind == "c":
+            raise InputTypeError(f"{name}: expected real numbers, got complex ones")
+        array = array.astype(float, copy=False)
     except (TypeError, ValueError) as error:
-        raise InputError(f"{name}: expected an array of numbers ({error})") from None
+        raise InputTypeError(f"{name}: expected an array of numbers ({error})") from None
     if shape is not None:
         ndim = len(shape)
     if ndim is not None and array.ndim != ndim:

@@ -17,6 +17,11 @@ class InputError(ComotoError, ValueError):
     """An invalid argument: the message names the argument and what is wrong."""
 
 
+class InputTypeError(InputError, TypeError):
+    """An argument of the wrong type (a string or complex numbers where real ones belong): both an
+    :class:`InputError` and a ``TypeError``."""
+
+
 class UnknownLinkError(InputError, LookupError):
     """A link name that the robot does not have; the message lists the ones it has."""
 
@@ -25,4 +30,4 @@ class GeometryError(ComotoError, ValueError):
     """A degenerate shape or an unanswerable geometric query."""
 
 
-__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "UnknownLinkError", "GeometryError"]
+__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "InputTypeError", "UnknownLinkError", "GeometryError"]

@@ -8,7 +8,7 @@ import numpy as np
 
 from . import _core
 from ._validation import as_float_array
-from .errors import InputError
+from .errors import InputError, InputTypeError
 from .prediction import HumanPrediction
 from .geometry import Obstacle
 from .trajectory import Trajectory
@@ -129,6 +129,8 @@ class Planner:
             # The core checks the range; this keeps a negative or huge value from the conversion's OverflowError.
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 0 <= value < 2**32:
                 raise InputError(f"{name}: expected a non-negative integer below 2**32, got {value!r}")
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
+            raise InputTypeError(f"dt: expected a number of seconds, got {type(dt).__name__}")
         if joint_limits is None:
             lower, upper = robot.lower_limits, robot.upper_limits
         else:

@@ -30,7 +30,7 @@ class HumanPrediction:
         covariances = as_float_array(covariances, "covariances", shape=(n, j, 3, 3))
         if len(times) != n:
             raise InputError(f"times: expected {n} values (one per timestep of means), got {len(times)}")
-        if n > 1 and np.any(np.diff(times) <= 0):
+        if n > 1 and np.any(times[1:] <= times[:-1]):
             raise InputError("times: must be strictly increasing")
         if joint_names is None:
             joint_names = SKELETON_JOINTS if j == len(SKELETON_JOINTS) else tuple(f"joint_{i}" for i in range(j))

@@ -37,7 +37,7 @@ class Trajectory:
 
     def __init__(self, times, positions, joint_names=None, velocities=None):
         self.times = as_float_array(times, "times", shape=(None,))
-        if len(self.times) < 2 or np.any(np.diff(self.times) <= 0):
+        if len(self.times) < 2 or np.any(self.times[1:] <= self.times[:-1]):
             raise InputError("times: expected at least two strictly increasing values")
         self.positions = as_float_array(positions, "positions", shape=(len(self.times), None))
         dof = self.positions.shape[1]
