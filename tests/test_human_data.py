@@ -147,3 +147,14 @@ def test_a_motion_followed_by_another_is_continuous_and_becomes_the_other():
     np.testing.assert_array_equal(again.frames[280:], second.frames[50:])
     with pytest.raises(ValueError, match="at"):
         first.followed_by(second, at=0, resume=0, blend=10)
+
+
+def test_missing_data_is_a_file_not_found_error_that_calls_a_folder_a_folder(tmp_path):
+    import comoto
+    from comoto.human import load_recorded
+
+    with pytest.raises(FileNotFoundError, match="does not exist") as missing:
+        load_recorded(tmp_path / "nowhere")
+    assert isinstance(missing.value, comoto.ComotoError)
+    with pytest.raises(comoto.errors.MissingDataError, match=f"folder '{tmp_path}' holds no .csv files"):
+        load_recorded(tmp_path)

@@ -131,6 +131,8 @@ def _evaluate(args):
         scenarios = [s.with_limits(args.limits) for s in scenarios]
     people = {n for s in scenarios for h in s.humans for n in h.trajectories}
     source = experiment.MotionSource.choose(args.data, seed=args.seed, test=people | set(experiment.TEST_TRAJECTORIES))
+    for problem in source.skipped:
+        print(f"skipped {problem.path.name}: {problem.reason}", file=sys.stderr)
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         if not args.force:
@@ -139,7 +141,8 @@ def _evaluate(args):
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     limits = ", ".join(sorted({s.limits for s in scenarios}))
-    print(f"people: {source.kind} ({source.location}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
+    skipped = f", {len(source.skipped)} unusable file(s) skipped" if source.skipped else ""
+    print(f"people: {source.kind} ({source.location}{skipped}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
           "fitting the motion predictor...")
     run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute, closed_loop=args.closed_loop)
     results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)

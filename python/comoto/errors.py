@@ -22,6 +22,11 @@ class InputTypeError(InputError, TypeError):
     :class:`InputError` and a ``TypeError``."""
 
 
+class MissingDataError(ComotoError, FileNotFoundError):
+    """Data that is not where it was looked for: a folder that does not exist or holds no motion
+    files. Also a ``FileNotFoundError``."""
+
+
 class UnknownLinkError(InputError, LookupError):
     """A link name that the robot does not have; the message lists the ones it has."""
 
@@ -30,4 +35,4 @@ class GeometryError(ComotoError, ValueError):
     """A degenerate shape or an unanswerable geometric query."""
 
 
-__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "InputTypeError", "UnknownLinkError", "GeometryError"]
+__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "InputTypeError", "MissingDataError", "UnknownLinkError", "GeometryError"]

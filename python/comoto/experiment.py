@@ -2,11 +2,13 @@
 CoMOTO and the four baselines, and measure each on the ground-truth motion (ALGORITHMS.md 8)."""
 
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from . import baselines, metrics, sim
 from .human import ConstantPosition, ReachPredictor, Skeleton, load_recorded, synthetic
@@ -44,6 +46,8 @@ class MotionSource:
     motions: dict  # trajectory number -> Motion
     training: list = field(default_factory=list)
     location: str = ""
+    skipped: list = field(default_factory=list)
+    """The recorded files that could not be used (:class:`comoto.human.Problem`: path and why)."""
 
     @classmethod
     def choose(cls, data=None, seed=0, n_train=100, test=TEST_TRAJECTORIES):
@@ -53,10 +57,10 @@ class MotionSource:
         test = tuple(sorted(set(test)))
         folder = Path(data) if data else get_data_home() / "luo_berenson_reaching"
         if data or (folder.is_dir() and any(folder.glob("*.csv"))):
-            motions, _ = load_recorded(folder)
+            motions, skipped = load_recorded(folder)
             by_number = {int(m.name.split("_")[-1]): m for m in motions if m.name.split("_")[-1].isdigit()}
             training = [m for n, m in sorted(by_number.items()) if n not in test][:n_train]
-            return cls("recorded", by_number, training, str(folder))
+            return cls("recorded", by_number, training, str(folder), skipped)
         generated = synthetic(n_train + len(test), seed=seed)
         by_number = dict(zip(test, generated[n_train:]))
         return cls("synthetic", by_number, generated[:n_train], f"synthetic generator, seed {seed}")
@@ -300,7 +304,7 @@ def _trial(scenario, spec):
     return _SHARED.trial(scenario, spec)
 
 
-def run(experiment, scenarios, out_dir, jobs=1, progress=print):
+def run(experiment, scenarios, out_dir, jobs=1, progress=tqdm.write):
     """Run every trial (in ``jobs`` processes), writing ``results.json`` as each finishes, and
     return the results. A trial that fails, or whose planner does not succeed, is recorded with its
     reason and the run goes on."""
@@ -312,6 +316,8 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
     separations = {}
     tasks = [(scenario, spec) for scenario in scenarios for spec in scenario.humans]
     started = time.perf_counter()
+    # A progress bar on a terminal (none in logs, where the line of each trial says as much).
+    bar = tqdm(total=len(tasks), unit="trial", file=sys.stderr, disable=None, leave=False)
 
     def record(done, scenario, spec, outcome):
         label = f"[{done}/{len(tasks)}] {scenario.name}, person {spec.trajectory}"
@@ -338,6 +344,7 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
     if jobs <= 1:
         for done, (scenario, spec) in enumerate(tasks, start=1):
             record(done, scenario, spec, lambda: experiment.trial(scenario, spec))
+            bar.update()
     else:
         import concurrent.futures
         import multiprocessing
@@ -348,7 +355,10 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=print):
             for done, future in enumerate(concurrent.futures.as_completed(futures), start=1):
                 scenario, spec = futures[future]
                 record(done, scenario, spec, future.result)
+                bar.update()
         _SHARED = None
+    bar.close()
+    if jobs > 1:
         order = {(s.name, h.trajectory): i for i, (s, h) in enumerate(tasks)}
         results["trials"].sort(key=lambda t: order[(t["scenario"], t["human"])])
     return results, separations

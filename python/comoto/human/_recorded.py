@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ComotoError
+from ..errors import ComotoError, MissingDataError
 from ._motion import Motion
 
 #: Where the data set is published: the trajectories folder of its source repository at the
@@ -87,10 +87,10 @@ def load_recorded(path, on_error="skip", min_frames=MIN_FRAMES):
         raise ValueError(f"on_error: expected 'skip' or 'raise', got {on_error!r}")
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"recorded data: '{path}' does not exist")
+        raise MissingDataError(f"recorded data: '{path}' does not exist")
     files = sorted(path.glob("*.csv"), key=_trajectory_number) if path.is_dir() else [path]
     if not files:
-        raise DataError([Problem(path, "no .csv files")])
+        raise MissingDataError(f"recorded data: folder '{path}' holds no .csv files")
     motions, problems = [], []
     for file in files:
         try:
