@@ -227,3 +227,59 @@ def test_ik_reports_a_pose_out_of_reach_and_refuses_bad_poses():
             robot.ik(bad, np.zeros(7))
     with pytest.raises(comoto.InputError, match="restarts"):
         robot.ik(np.eye(4), np.zeros(7), restarts=-1)
+
+
+MIMIC_URDF = """<robot name="gripper_arm">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="hand"/>
+  <link name="finger_l"/><link name="finger_r"/><link name="camera"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.3"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0.1 0.4" rpy="0.3 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+  <joint name="j2_follow" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0.2 0 0.1"/><axis xyz="1 0 0"/>
+    <limit lower="-2" upper="2" velocity="1" effort="1"/><mimic joint="j2" multiplier="0.5" offset="0.1"/></joint>
+  <joint name="wrist" type="fixed"><parent link="l3"/><child link="hand"/><origin xyz="0 0 0.15" rpy="0 0.4 0"/></joint>
+  <joint name="finger_l_joint" type="prismatic"><parent link="hand"/><child link="finger_l"/><origin xyz="0 0.02 0.05"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.04" velocity="0.1" effort="1"/></joint>
+  <joint name="finger_r_joint" type="prismatic"><parent link="hand"/><child link="finger_r"/><origin xyz="0 -0.02 0.05"/><axis xyz="0 1 0"/>
+    <limit lower="-0.04" upper="0" velocity="0.1" effort="1"/><mimic joint="finger_l_joint" multiplier="-1" offset="0.005"/></joint>
+  <joint name="cam_tilt" type="revolute"><parent link="l1"/><child link="camera"/><origin xyz="0.1 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" velocity="1" effort="1"/><mimic joint="off_chain_leader" multiplier="2"/></joint>
+  <link name="pan"/><joint name="off_chain_leader" type="fixed"><parent link="base"/><child link="pan"/></joint>
+</robot>"""
+
+
+def test_mimic_joints_follow_their_leaders_as_yourdfpy_has_them(rng, tmp_path):
+    # The camera, off the chain, tilts with the first joint.
+    text = MIMIC_URDF.replace('<mimic joint="off_chain_leader" multiplier="2"/>', '<mimic joint="j1" multiplier="2"/>')
+    robot = comoto.Robot.from_urdf_string(text)
+    # The finger that leads is the chain's end; its mimic and the elbow's follower are no joints of their own.
+    assert robot.tip_link == "finger_l" and robot.joint_names == ["j1", "j2", "finger_l_joint"]
+    path = tmp_path / "gripper.urdf"
+    path.write_text(text)
+    assert_fk_matches_yourdfpy(robot, kinematics_only(path), rng, n=100)
+    # Jacobians through a leader's column include its followers' motion.
+    h = 1e-6
+    for q in random_configurations(robot, rng, 10):
+        for link in ("finger_r", "finger_l", "camera"):
+            jac = robot.jacobian(q, link)
+            for j in range(robot.dof):
+                dq = np.zeros(robot.dof)
+                dq[j] = h
+                velocity = (robot.fk(q + dq, link)[:3, 3] - robot.fk(q - dq, link)[:3, 3]) / (2 * h)
+                np.testing.assert_allclose(jac[:3, j], velocity, atol=1e-6, err_msg=f"{link}, joint {j}")
+
+
+def test_the_simulation_refuses_what_it_cannot_move():
+    from comoto import sim
+
+    robot = comoto.Robot.from_urdf_string(MIMIC_URDF.replace('<mimic joint="off_chain_leader" multiplier="2"/>', '<mimic joint="j1"/>'))
+    with pytest.raises(comoto.URDFError, match="joint 'j2_follow' mimics 'j2'; the MuJoCo execution does not move mimic joints"):
+        sim.build(robot)
+
+
+def test_bad_mimic_joints_are_refused():
+    with pytest.raises(comoto.URDFError, match="joint 'cam_tilt': mimics joint 'off_chain_leader', which does not exist"):
+        comoto.Robot.from_urdf_string(MIMIC_URDF.replace('name="off_chain_leader"', 'name="other"'))
+    with pytest.raises(comoto.URDFError, match="itself a mimic joint"):
+        comoto.Robot.from_urdf_string(MIMIC_URDF.replace('<mimic joint="off_chain_leader"', '<mimic joint="j2_follow"'))

@@ -34,7 +34,7 @@ def test_the_template_is_valid():
         (urdf(joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("j3", "revolute", "c", "b"))), "link 'b' already has parent joint 'j1'"),
         (urdf(links=("a", "b", "c", "d"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "c", "d"), ("j3", "revolute", "d", "c"))), "cycle"),
         (urdf(xyz="0 nan 0"), "joint 'j1' origin xyz: values must be finite"),
-        (urdf(extra='<mimic joint="j1"/>'), "mimic joints are not supported"),
+        (urdf(extra='<mimic joint="j1"/>'), "joint 'j1': mimics joint 'j1', itself a mimic joint"),
         (urdf().replace('<limit lower="-1" upper="1" velocity="1" effort="1"/>', "", 1), "joint 'j1': has no <limit>"),
         (urdf(joints=(("j1", "floating", "a", "b"), ("j2", "revolute", "b", "c"))), "joint type Floating is not supported"),
         (urdf(links=("a", "b", "c"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "a", "c"))), "candidates are 'b', 'c'"),

@@ -80,7 +80,8 @@ class Robot:
             longest path of actuated joints below it: fixed frames beside the chain (a
             ROS-Industrial ``base``) or along it are not ends of their own, and of frames at the
             end of the same joints the deepest is the tip (``flange`` -> ``tool0``). Leaves at
-            the ends of different actuated paths are an error that lists them.
+            the ends of different actuated paths are an error that lists them. Mimic joints
+            follow their leaders and are not joints of the robot's configuration.
         """
         path = Path(path)
         try:

@@ -22,13 +22,18 @@ _ROBOT, _PERSON = 1, 2
 
 def _urdf_for_mujoco(robot):
     """The robot's URDF text as MuJoCo should read it, and the mesh files it names: joints off the
-    actuated chain fixed (comoto holds them at zero), fixed links kept as bodies (so that the tip
-    is one), visuals dropped, every collision mesh named by its file's name alone."""
+    actuated chain fixed (comoto holds them at zero; one that mimics an actuated joint is refused),
+    fixed links kept as bodies (so that the tip is one), visuals dropped, every collision mesh
+    named by its file's name alone."""
     if robot.urdf is None:
         raise URDFError(f"robot '{robot.name}' was not read from a URDF; MuJoCo needs one")
     root = ET.fromstring(robot.urdf.text)
     actuated = set(robot.joint_names)
     for joint in root.iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None and mimic.get("joint") in actuated:
+            raise URDFError(f"robot '{robot.name}': joint '{joint.get('name')}' mimics '{mimic.get('joint')}'; "
+                            "the MuJoCo execution does not move mimic joints (plan and evaluate kinematically)")
         if joint.get("type") != "fixed" and joint.get("name") not in actuated:
             joint.set("type", "fixed")
     for link in root.iter("link"):

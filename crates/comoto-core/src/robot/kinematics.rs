@@ -3,7 +3,9 @@
 //! The `_into` functions write into buffers the caller owns and do not allocate; they expect a
 //! configuration already checked by [`Robot::check_configuration`] (lengths are debug-asserted).
 
-use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
+use std::ops::AddAssign;
+
+use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::{JointKind, Motion, Robot};
 use crate::geometry::{Obstacle, SignedDistance, signed_distance};
@@ -17,7 +19,8 @@ impl Robot {
         for (i, link) in self.links.iter().enumerate() {
             let local = match link.motion {
                 Motion::Fixed => link.origin,
-                Motion::Actuated(j) => link.origin * self.joint_motion(j, q[j]),
+                Motion::Actuated(j) => link.origin * joint_motion(self.joints[j].kind, &self.joints[j].axis, q[j]),
+                Motion::Mimic { leader, multiplier, offset, kind, axis } => link.origin * joint_motion(kind, &axis, multiplier * q[leader] + offset),
             };
             frames[i] = match link.parent {
                 Some(p) => frames[p] * local,
@@ -34,35 +37,29 @@ impl Robot {
         Ok(frames)
     }
 
-    /// The motion of actuated joint `j` at position `value`, in its child link's frame.
-    fn joint_motion(&self, j: usize, value: f64) -> Isometry3<f64> {
-        let joint = &self.joints[j];
-        match joint.kind {
-            JointKind::Revolute | JointKind::Continuous => {
-                Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&joint.axis, value))
-            }
-            JointKind::Prismatic => Isometry3::from_parts(Translation3::from(joint.axis.into_inner() * value), UnitQuaternion::identity()),
-        }
-    }
-
     /// The velocity of a point fixed in a link, and the link's angular velocity, per unit speed of
-    /// each actuated joint upstream of the link: `(dof index, linear, angular)`.
+    /// the actuated joint each moving joint upstream of the link follows: `(dof index, linear,
+    /// angular)`. A joint index may come more than once (an actuated joint and its mimics).
     fn jacobian_columns<'a>(
         &'a self,
         frames: &'a [Isometry3<f64>],
         link: usize,
         p_base: Point3<f64>,
     ) -> impl Iterator<Item = (usize, Vector3<f64>, Vector3<f64>)> + 'a {
-        self.links[link].upstream.iter().map(move |&j| {
-            let joint = &self.joints[j];
-            let frame = &frames[joint.link];
-            let axis = frame.rotation * joint.axis.into_inner();
-            match joint.kind {
+        self.links[link].upstream.iter().map(move |&l| {
+            let (j, scale, kind, axis) = match self.links[l].motion {
+                Motion::Actuated(j) => (j, 1.0, self.joints[j].kind, self.joints[j].axis),
+                Motion::Mimic { leader, multiplier, kind, axis, .. } => (leader, multiplier, kind, axis),
+                Motion::Fixed => unreachable!("upstream links move"),
+            };
+            let frame = &frames[l];
+            let axis = frame.rotation * axis.into_inner();
+            match kind {
                 JointKind::Revolute | JointKind::Continuous => {
                     let origin = Point3::from(frame.translation.vector);
-                    (j, axis.cross(&(p_base - origin)), axis)
+                    (j, scale * axis.cross(&(p_base - origin)), scale * axis)
                 }
-                JointKind::Prismatic => (j, axis, Vector3::zeros()),
+                JointKind::Prismatic => (j, scale * axis, Vector3::zeros()),
             }
         })
     }
@@ -74,8 +71,8 @@ impl Robot {
         out.fill(0.0);
         let p_base = frames[link] * p_link;
         for (j, linear, angular) in self.jacobian_columns(frames, link, p_base) {
-            out.fixed_view_mut::<3, 1>(0, j).copy_from(&linear);
-            out.fixed_view_mut::<3, 1>(3, j).copy_from(&angular);
+            out.fixed_view_mut::<3, 1>(0, j).add_assign(&linear);
+            out.fixed_view_mut::<3, 1>(3, j).add_assign(&angular);
         }
     }
 
@@ -114,7 +111,7 @@ impl Robot {
         debug_assert_eq!(out.len(), self.dof());
         out.fill(0.0);
         for (j, linear, _) in self.jacobian_columns(frames, link, sd.point_link) {
-            out[j] = sd.normal.dot(&linear);
+            out[j] += sd.normal.dot(&linear);
         }
     }
 
@@ -137,5 +134,14 @@ impl Robot {
         } else {
             Err(Error::argument("link", format!("index {link} out of range for {} links", self.links.len())))
         }
+    }
+}
+
+/// The motion of a joint of `kind` about (or along) `axis` at position `value`, in its child
+/// link's frame.
+pub(crate) fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, value: f64) -> Isometry3<f64> {
+    match kind {
+        JointKind::Revolute | JointKind::Continuous => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(axis, value)),
+        JointKind::Prismatic => Isometry3::from_parts(Translation3::from(axis.into_inner() * value), UnitQuaternion::identity()),
     }
 }

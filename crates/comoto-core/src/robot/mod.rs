@@ -52,12 +52,15 @@ pub struct Joint {
 }
 
 /// How a link moves relative to its parent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Motion {
     /// Rigidly attached (a fixed joint, or a movable joint off the chain held at zero).
     Fixed,
     /// Moved by the actuated joint with this index.
     Actuated(usize),
+    /// Moved by a URDF mimic joint that follows actuated joint `leader`: its value is
+    /// `multiplier * q[leader] + offset`.
+    Mimic { leader: usize, multiplier: f64, offset: f64, kind: JointKind, axis: Unit<Vector3<f64>> },
 }
 
 /// A rigid body of the robot.
@@ -72,7 +75,8 @@ pub struct Link {
     /// Collision shapes, posed in the link's frame.
     pub colliders: Vec<Collider>,
     pub(crate) motion: Motion,
-    /// The actuated joints between the base and this link, base first.
+    /// The links between the base and this one (itself included) whose joints move with the
+    /// configuration (actuated or mimicking an actuated joint), base first.
     pub(crate) upstream: Vec<usize>,
 }
 

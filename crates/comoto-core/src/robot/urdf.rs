@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::{Geometry, JointType};
 
+use super::kinematics::joint_motion;
 use super::{Joint, JointKind, Link, Motion, PackageMap, Robot};
 use crate::geometry::{Collider, Shape};
 use crate::{Error, Result};
@@ -75,13 +76,16 @@ impl Robot {
                 Some(j) => {
                     let joint = &urdf.joints[j];
                     let origin = pose(&joint.origin, || format!("joint '{}' origin", joint.name))?;
-                    let motion = chain.iter().position(|&c| c == j).map_or(Motion::Fixed, Motion::Actuated);
-                    (Some(new_index[&tree.link_of(&joint.parent.link)]), origin, motion)
+                    let (motion, held) = match chain.iter().position(|&c| c == j) {
+                        Some(dof) => (Motion::Actuated(dof), Isometry3::identity()),
+                        None => off_chain_motion(&urdf, j, &chain)?,
+                    };
+                    (Some(new_index[&tree.link_of(&joint.parent.link)]), origin * held, motion)
                 }
             };
             let mut upstream = parent.map(|p| links[p].upstream.clone()).unwrap_or_default();
-            if let Motion::Actuated(dof) = motion {
-                upstream.push(dof);
+            if motion != Motion::Fixed {
+                upstream.push(links.len());
             }
             let colliders = colliders(&urdf.links[old], options, load_mesh)?;
             links.push(Link { name: urdf.links[old].name.clone(), parent, origin, colliders, motion, upstream });
@@ -175,10 +179,10 @@ impl Tree {
         path
     }
 
-    /// The movable joints from `base` down to `link`, base first.
+    /// The movable joints from `base` down to `link` that are not mimic joints, base first.
     fn actuated_path(&self, urdf: &urdf_rs::Robot, base: usize, link: usize) -> Vec<usize> {
         let joints = self.path(base, link).into_iter().skip(1).map(|l| self.parent_joint[l].expect("below the base"));
-        joints.filter(|&j| urdf.joints[j].joint_type != JointType::Fixed).collect()
+        joints.filter(|&j| urdf.joints[j].joint_type != JointType::Fixed && urdf.joints[j].mimic.is_none()).collect()
     }
 
     fn parent_of(&self, link: usize) -> Option<usize> {
@@ -223,11 +227,34 @@ fn single(candidates: &[usize], urdf: &urdf_rs::Robot, what: &str) -> Result<usi
     }
 }
 
-fn actuated_joint(joint: &urdf_rs::Joint, link: usize) -> Result<Joint> {
+/// The motion of joint `j`, off the actuated chain, and where it holds its child: a joint held at
+/// zero, or a URDF mimic joint, which follows its leader (held at its offset when the leader is
+/// off the chain, itself at zero).
+fn off_chain_motion(urdf: &urdf_rs::Robot, j: usize, chain: &[usize]) -> Result<(Motion, Isometry3<f64>)> {
+    let joint = &urdf.joints[j];
+    let Some(mimic) = &joint.mimic else {
+        return Ok((Motion::Fixed, Isometry3::identity()));
+    };
     let element = format!("joint '{}'", joint.name);
-    if joint.mimic.is_some() {
-        return Err(Error::urdf(element, "mimic joints are not supported"));
+    let (kind, axis) = kind_and_axis(joint)?;
+    let leader = urdf.joints.iter().position(|l| l.name == mimic.joint)
+        .ok_or_else(|| Error::urdf(&element, format!("mimics joint '{}', which does not exist", mimic.joint)))?;
+    if urdf.joints[leader].mimic.is_some() {
+        return Err(Error::urdf(&element, format!("mimics joint '{}', itself a mimic joint", mimic.joint)));
     }
+    let (multiplier, offset) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+    if !(multiplier.is_finite() && offset.is_finite()) {
+        return Err(Error::urdf(element, format!("mimic multiplier and offset must be finite, got {multiplier} and {offset}")));
+    }
+    Ok(match chain.iter().position(|&c| c == leader) {
+        Some(leader) => (Motion::Mimic { leader, multiplier, offset, kind, axis }, Isometry3::identity()),
+        None => (Motion::Fixed, joint_motion(kind, &axis, offset)),
+    })
+}
+
+/// How a movable joint moves, and its unit axis.
+fn kind_and_axis(joint: &urdf_rs::Joint) -> Result<(JointKind, Unit<Vector3<f64>>)> {
+    let element = format!("joint '{}'", joint.name);
     let kind = match &joint.joint_type {
         JointType::Revolute => JointKind::Revolute,
         JointType::Continuous => JointKind::Continuous,
@@ -235,7 +262,12 @@ fn actuated_joint(joint: &urdf_rs::Joint, link: usize) -> Result<Joint> {
         other => return Err(Error::urdf(element, format!("joint type {other:?} is not supported (revolute, continuous, prismatic and fixed are)"))),
     };
     let axis = vector(&joint.axis.xyz.0, || format!("{element} axis"))?;
-    let axis = Unit::try_new(axis, 1e-9).ok_or_else(|| Error::urdf(&element, "axis is zero"))?;
+    Ok((kind, Unit::try_new(axis, 1e-9).ok_or_else(|| Error::urdf(&element, "axis is zero"))?))
+}
+
+fn actuated_joint(joint: &urdf_rs::Joint, link: usize) -> Result<Joint> {
+    let element = format!("joint '{}'", joint.name);
+    let (kind, axis) = kind_and_axis(joint)?;
     let limit = &joint.limit;
     // The URDF format requires <limit> on revolute and prismatic joints; urdf-rs reads a missing
     // one as all zeros, which would silently lock the joint.
