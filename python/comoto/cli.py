@@ -83,7 +83,7 @@ def _predict_eval(args):
     figures = {"gmm": [], "constant-position": []}
     for k, (train, test) in enumerate(folds, start=1):
         started = time.perf_counter()
-        predictor = ReachPredictor(mode=args.mode, random_state=args.seed).fit(train + [m.still() for m in train])
+        predictor = ReachPredictor(mode=args.mode, random_state=args.seed, verbose=1).fit(train + [m.still() for m in train])
         fit_s = time.perf_counter() - started
         reference = ConstantPosition().fit(train)
         for name, model in (("gmm", predictor), ("constant-position", reference)):

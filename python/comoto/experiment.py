@@ -105,7 +105,7 @@ class Experiment:
         self._legibility_mode = legibility
         self._planners = {}
         training = source.training + [m.still() for m in source.training]
-        self.predictor = ReachPredictor(random_state=seed).fit(training)
+        self.predictor = ReachPredictor(random_state=seed, verbose=1).fit(training).set_params(verbose=0)
         if closed_loop:
             self.loop_predictors = dict(zip(CLOSED_LOOP_APPROACHES, (self.predictor, ConstantPosition("residual").fit(source.training),
                                                                      ConstantPosition("current").fit(source.training))))

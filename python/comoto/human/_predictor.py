@@ -12,6 +12,7 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sklearn.mixture import GaussianMixture
 from sklearn.utils import check_random_state
+from tqdm import tqdm
 
 from ..errors import InputError
 from ..prediction import HumanPrediction
@@ -92,11 +93,13 @@ class ReachPredictor(BaseEstimator):
     skeleton : Skeleton, optional
         How the arm extends to the body; ``Skeleton()`` by default.
     random_state : int, RandomState or None
+    verbose : int
+        1 or more shows a progress bar while fitting (over the classes, or the motions online).
     """
 
     def __init__(self, mode="labelled", n_palm_components=2, n_arm_components=3, palm_threshold=_LOG_DBL_MIN + 700,
                  arm_threshold=_LOG_DBL_MIN + 600, n_palm_copies=5, n_arm_copies=10, palm_deviation=10.0, arm_deviation=45.0,
-                 reg_covar=1e-5, tol=1e-6, max_iter=500, update_iter=10, frame_step=2, cov_mode="calinon", n_observed=100, skeleton=None, random_state=None):
+                 reg_covar=1e-5, tol=1e-6, max_iter=500, update_iter=10, frame_step=2, cov_mode="calinon", n_observed=100, skeleton=None, random_state=None, verbose=0):
         self.mode = mode
         self.n_palm_components = n_palm_components
         self.n_arm_components = n_arm_components
@@ -115,6 +118,7 @@ class ReachPredictor(BaseEstimator):
         self.n_observed = n_observed
         self.skeleton = skeleton
         self.random_state = random_state
+        self.verbose = verbose
 
     # -- fitting ---------------------------------------------------------------------------
 
@@ -171,14 +175,14 @@ class ReachPredictor(BaseEstimator):
             labels = [m.kind for m in motions] if y is None else list(y)
             if len(labels) != len(motions):
                 raise InputError(f"y: expected {len(motions)} labels, got {len(labels)}")
-            for label in sorted(set(labels)):
+            for label in tqdm(sorted(set(labels)), desc="fitting classes", disable=not self.verbose, leave=False):
                 members = [m for m, lab in zip(motions, labels) if lab == label]
                 step = self.frame_step
                 palm = _Model(np.vstack([_rows(m.frames, _PALM, step) for m in members]), [m.n_frames for m in members], self._gmm(self.n_palm_components))
                 arm = _Model(np.vstack([_rows(m.frames, all_columns, step) for m in members]), [m.n_frames for m in members], self._gmm(self.n_arm_components))
                 self.classes_.append({"palm": palm, "arms": [arm], "kinds": [m.kind for m in members], "label": label})
         else:
-            for index in rng.permutation(len(motions)):
+            for index in tqdm(rng.permutation(len(motions)), desc="growing the library", disable=not self.verbose, leave=False):
                 self._learn(motions[index], rng)
         self.n_features_in_ = 12
         return self
