@@ -31,6 +31,15 @@ def test_loader_reports_each_bad_file_and_keeps_the_good(tmp_path):
     squashed = arm_frames()
     squashed[:, 3:9] = np.tile(squashed[:, :3], 2) + 0.05  # elbow and wrist at the shoulder
     write(tmp_path / "traj_6.csv", squashed)
+    jump = arm_frames()
+    jump[40, 9] += 0.5  # the palm leaves for a frame: half a metre in 10 ms
+    write(tmp_path / "traj_7.csv", jump)
+    stretch = arm_frames()
+    # Elbow, wrist and palm drift 30 cm from the shoulder and back, a centimetre a frame: no jump,
+    # but the upper arm stretches.
+    drift = np.concatenate([np.linspace(0, 0.3, 30), np.linspace(0.3, 0, 30)])[:, None] * [0.0, 0.0, 1.0]
+    stretch[40:100, 3:12] += np.tile(drift, 3)
+    write(tmp_path / "traj_8.csv", stretch)
     motions, problems = load_recorded(tmp_path)
     assert [m.name for m in motions] == ["traj_1"]
     reasons = {p.path.name: p.reason for p in problems}
@@ -39,7 +48,9 @@ def test_loader_reports_each_bad_file_and_keeps_the_good(tmp_path):
     assert reasons["traj_4.csv"] == "line 8: NaN or infinite value"
     assert reasons["traj_5.csv"] == "50 frames, fewer than 120"
     assert reasons["traj_6.csv"].startswith("not an anatomical arm: median shoulder-elbow length")
-    with pytest.raises(DataError, match="5 unusable file"):
+    assert reasons["traj_7.csv"] == "line 41: the right palm moves 0.500 m in one frame (more than 0.1 m: a tracking glitch)"
+    assert reasons["traj_8.csv"].startswith("line 70: the shoulder-elbow length departs 0.28")
+    with pytest.raises(DataError, match="7 unusable file"):
         load_recorded(tmp_path, on_error="raise")
     with pytest.raises(FileNotFoundError):
         load_recorded(tmp_path / "missing")
@@ -47,9 +58,12 @@ def test_loader_reports_each_bad_file_and_keeps_the_good(tmp_path):
 
 def test_loader_flags_the_known_defects(recorded_dir):
     motions, problems = load_recorded(recorded_dir)
-    bad = {int(p.path.stem.split("_")[1]) for p in problems}
+    bad = {int(p.path.stem.split("_")[1]): p.reason for p in problems}
     known = {26, 27, 28, 30, *range(67, 103)}
-    assert bad == {n for n in known if n % 2 == 0}
+    # The arms that are not anatomical, and the single-frame tracking glitches of the shoulder.
+    glitches = {40, 54, 140, 174, 250, 256}
+    assert set(bad) == {n for n in known if n % 2 == 0} | glitches
+    assert all("tracking glitch" in bad[n] for n in glitches)
     assert len(motions) + len(problems) == 151
     assert all(120 <= m.n_frames for m in motions)
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ComotoError, MissingDataError
-from ._motion import Motion
+from ._motion import ARM_JOINTS, Motion
 
 #: Where the data set is published: the trajectories folder of its source repository at the
 #: commit CoMOTO used.
@@ -26,6 +26,14 @@ _CHECKSUMS = Path(__file__).parent / "data" / "luo_berenson_sha256.txt"
 SEGMENT_RANGES = ((0.25, 0.50), (0.15, 0.35), (0.02, 0.12))
 #: Fewest frames a usable motion has: the one-second observation and some future.
 MIN_FRAMES = 120
+#: Largest step of any joint between two frames (m): 10 m/s at 100 Hz, twice a fast hand. On the
+#: shared recordings the largest step is 1.1 cm in the median file and 3.6 cm at the 90th
+#: percentile; six files hold single-frame tracking glitches of 15 to 25 cm.
+MAX_STEP_M = 0.10
+#: Largest departure of a limb from its median length within a motion (m): the rigid arm allows
+#: tracking noise only. On the shared recordings it is at most 9.8, 5.8 and 5.0 cm (shoulder-elbow,
+#: elbow-wrist, wrist-palm).
+LIMB_TOLERANCE_M = 0.15
 
 
 class DataError(ComotoError, ValueError):
@@ -65,9 +73,20 @@ def _check(path, min_frames):
     if len(frames) < min_frames:
         return f"{len(frames)} frames, fewer than {min_frames}"
     motion = Motion(path.stem, frames)
-    for (low, high), length, name in zip(SEGMENT_RANGES, motion.segment_lengths(), ("shoulder-elbow", "elbow-wrist", "wrist-palm")):
+    names = ("shoulder-elbow", "elbow-wrist", "wrist-palm")
+    for (low, high), length, name in zip(SEGMENT_RANGES, motion.segment_lengths(), names):
         if not low <= length <= high:
             return f"not an anatomical arm: median {name} length {length:.3f} m outside [{low}, {high}]"
+    steps = np.linalg.norm(np.diff(motion.joints, axis=0), axis=2)  # (frames - 1, joints)
+    if steps.max() > MAX_STEP_M:
+        frame, joint = np.unravel_index(np.argmax(steps), steps.shape)
+        return (f"line {frame + 2}: the {ARM_JOINTS[joint].replace('_', ' ')} moves {steps.max():.3f} m in one frame "
+                f"(more than {MAX_STEP_M} m: a tracking glitch)")
+    lengths = np.linalg.norm(np.diff(motion.joints, axis=1), axis=2)  # (frames, segments)
+    departure = np.abs(lengths - np.median(lengths, axis=0))
+    if departure.max() > LIMB_TOLERANCE_M:
+        frame, segment = np.unravel_index(np.argmax(departure), departure.shape)
+        return f"line {frame + 1}: the {names[segment]} length departs {departure.max():.3f} m from its median (more than {LIMB_TOLERANCE_M} m)"
     return motion
 
 
@@ -79,8 +98,9 @@ def _trajectory_number(path):
 def load_recorded(path, on_error="skip", min_frames=MIN_FRAMES):
     """Load every ``*.csv`` motion in folder ``path`` (or the one file ``path``).
 
-    Each file is validated: 12 numeric columns, no NaN, at least ``min_frames`` frames, and
-    segment lengths of a human arm. Returns ``(motions, problems)``, sorted by trajectory number;
+    Each file is validated: 12 numeric columns, no NaN, at least ``min_frames`` frames, segment
+    lengths of a human arm, no joint jumping more than :data:`MAX_STEP_M` between frames and no
+    limb departing more than :data:`LIMB_TOLERANCE_M` from its median length. Returns ``(motions, problems)``, sorted by trajectory number;
     with ``on_error="raise"`` a :class:`DataError` lists every problem instead.
     """
     if on_error not in ("skip", "raise"):
