@@ -175,14 +175,14 @@ class ReachPredictor(BaseEstimator):
             labels = [m.kind for m in motions] if y is None else list(y)
             if len(labels) != len(motions):
                 raise InputError(f"y: expected {len(motions)} labels, got {len(labels)}")
-            for label in tqdm(sorted(set(labels)), desc="fitting classes", disable=not self.verbose, leave=False):
+            for label in tqdm(sorted(set(labels)), desc="fitting classes", disable=None if self.verbose else True, leave=False):
                 members = [m for m, lab in zip(motions, labels) if lab == label]
                 step = self.frame_step
                 palm = _Model(np.vstack([_rows(m.frames, _PALM, step) for m in members]), [m.n_frames for m in members], self._gmm(self.n_palm_components))
                 arm = _Model(np.vstack([_rows(m.frames, all_columns, step) for m in members]), [m.n_frames for m in members], self._gmm(self.n_arm_components))
                 self.classes_.append({"palm": palm, "arms": [arm], "kinds": [m.kind for m in members], "label": label})
         else:
-            for index in tqdm(rng.permutation(len(motions)), desc="growing the library", disable=not self.verbose, leave=False):
+            for index in tqdm(rng.permutation(len(motions)), desc="growing the library", disable=None if self.verbose else True, leave=False):
                 self._learn(motions[index], rng)
         self.n_features_in_ = 12
         return self
