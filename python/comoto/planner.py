@@ -62,7 +62,8 @@ class PlanResult:
     ``"LimitsInfeasible(...)"`` (no motion in the time given keeps the limits; it says how long the
     shortest takes) or
     ``"LimitsViolated(...)"`` (the result breaks a limit in force: where and by how much) or
-    ``"DeadlineReached"`` (the planner's ``time_limit`` came first)."""
+    ``"DeadlineReached"`` (the planner's ``time_limit`` came first) or
+    ``"NonFinite(...)"`` (a term is undefined for the data given: which, and where)."""
     success: bool
     iterations: int
     qp_solves: int

@@ -256,3 +256,37 @@ fn a_motion_can_start_at_the_robot_s_velocity() {
     assert_eq!(comoto_core::spline::limit_violation(&result.trajectory, 7, 0.1, &moving, &limits), None);
     assert!(problem.set_start_velocity(vec![10.0; 7]).unwrap_err().to_string().starts_with("start_velocity: joint 0"));
 }
+
+/// A cost defined everywhere but whose model is not (a gradient of NaN).
+struct UndefinedSlope;
+
+impl Cost for UndefinedSlope {
+    fn name(&self) -> &'static str {
+        "undefined_slope"
+    }
+
+    fn value(&self, _state: &TrajectoryState) -> f64 {
+        0.0
+    }
+
+    fn convexify(&self, _state: &TrajectoryState, weight: f64, model: &mut ConvexModel) {
+        model.add_linear(weight * f64::NAN, 1, std::iter::repeat_n(1.0, 7));
+    }
+}
+
+#[test]
+fn a_term_that_is_not_finite_ends_the_solve_with_a_status_naming_it() {
+    let robot = iiwa();
+    let limits = Limits::positions_of(&robot);
+    let mut problem = Problem::new(robot.clone(), 10, 0.1, vec![0.5; 7], vec![0.0; 7], limits.clone()).unwrap();
+    problem.add_cost(1.0, Box::new(UndefinedAbove(0.3))).unwrap();
+    let result = solve(&problem, None, &ScoSettings::default()).unwrap();
+    assert_eq!(result.status, ScoStatus::NonFinite("the undefined_above term is not finite at the initial trajectory".into()));
+    assert_eq!(result.trajectory, problem.straight_line());
+    let mut problem = Problem::new(robot.clone(), 10, 0.1, vec![0.0; 7], vec![0.2; 7], limits).unwrap();
+    problem.add_cost(1.0, Box::new(JointVelocity)).unwrap();
+    problem.add_cost(1.0, Box::new(UndefinedSlope)).unwrap();
+    let result = solve(&problem, None, &ScoSettings::default()).unwrap();
+    assert_eq!(result.status, ScoStatus::NonFinite("the undefined_slope term's model is not finite at iteration 1".into()));
+    assert!(!result.status.is_success());
+}

@@ -159,6 +159,15 @@ impl ConvexModel {
         }
     }
 
+    /// Whether every value of the model is finite (a term undefined at the linearization point
+    /// would give the subproblem NaN).
+    pub fn is_finite(&self) -> bool {
+        self.constant.is_finite()
+            && self.gradient.iter().all(|v| v.is_finite())
+            && self.hessian.iter().all(|b| b.iter().all(|v| v.is_finite()))
+            && self.coupling.iter().all(|c| c.iter().all(|v| v.is_finite()))
+    }
+
     /// Adds a hinge `weight * max(0, constant + a' delta)`.
     pub fn add_hinge(&mut self, hinge: Hinge) {
         self.hinges.push(hinge);

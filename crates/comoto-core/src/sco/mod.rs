@@ -122,6 +122,9 @@ pub enum ScoStatus {
     LimitsViolated(String),
     /// The time limit came first; the last accepted iterate is returned.
     DeadlineReached,
+    /// A term's value or model is not finite (which, and where): undefined for the data given. The
+    /// last accepted iterate is returned.
+    NonFinite(String),
 }
 
 impl ScoStatus {
@@ -172,6 +175,11 @@ fn merit_parts(problem: &Problem, state: &TrajectoryState) -> (f64, f64) {
     let costs = problem.costs().iter().map(|c| c.weight * c.cost.value(state)).sum();
     let violation = problem.constraints().iter().map(|c| c.value(state)).sum();
     (costs, violation)
+}
+
+/// The first term whose value at `state` is not finite.
+fn non_finite_term(problem: &Problem, state: &TrajectoryState) -> Option<&'static str> {
+    problem.term_values(state).into_iter().find(|(_, v)| !v.is_finite()).map(|(name, _)| name)
 }
 
 /// Whether some motion of `problem`'s waypoints `dt_s` apart keeps its limits.
@@ -271,6 +279,9 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     let (mut iterations, mut qp_solves) = (0, 0);
     let mut status = ScoStatus::ConstraintsViolated;
     let (mut costs, mut violation) = merit_parts(problem, &state);
+    if let Some(term) = non_finite_term(problem, &state) {
+        return Ok(unsolved(problem, x, ScoStatus::NonFinite(format!("the {term} term is not finite at the initial trajectory")), &mut state, started));
+    }
 
     'penalty: for _ in 0..settings.max_merit_coeff_increases {
         let mut converged = false;
@@ -282,13 +293,20 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
             let merit = costs + mu * violation;
             let clock = Instant::now();
             model.clear();
+            let mut undefined = None;
             for c in problem.costs() {
                 c.cost.convexify(&state, c.weight, &mut model);
+                undefined = undefined.or_else(|| (!model.is_finite()).then(|| c.cost.name()));
             }
             for c in problem.constraints() {
                 c.convexify(&state, mu, &mut model);
+                undefined = undefined.or_else(|| (!model.is_finite()).then(|| c.name()));
             }
             timings.convexify_s += clock.elapsed().as_secs_f64();
+            if let Some(term) = undefined {
+                status = ScoStatus::NonFinite(format!("the {term} term's model is not finite at iteration {}", iterations + 1));
+                break 'penalty;
+            }
             iterations += 1;
             loop {
                 if out_of_time() {
