@@ -162,3 +162,17 @@ def test_predict_eval_cross_validates_beside_the_constant_position_reference(rec
         assert 0 < figures["summary"][name]["palm_fde"]["mean"] < 0.5
     assert main(["predict-eval", "--train", str(recorded_dir), "--test", str(recorded_dir), "--folds", "1"]) == 2
     assert "--folds: cross-validation over one folder needs at least 2 folds" in capsys.readouterr().err
+
+
+def test_the_mixture_density_matches_scipy_and_scikit_learn(rng):
+    from scipy.stats import multivariate_normal
+    from sklearn.mixture import GaussianMixture
+
+    from comoto.human._predictor import log_density
+
+    data = np.vstack([rng.normal(0, 1, (200, 4)), rng.normal(3, 0.5, (200, 4))])
+    gmm = GaussianMixture(3, covariance_type="full", random_state=0).fit(data)
+    rows = rng.normal(1, 2, (50, 4))
+    mixture = sum(w * multivariate_normal(m, c).pdf(rows) for w, m, c in zip(gmm.weights_, gmm.means_, gmm.covariances_))
+    np.testing.assert_allclose(log_density(gmm, rows), np.log(mixture), rtol=1e-10)
+    np.testing.assert_allclose(log_density(gmm, rows), gmm.score_samples(rows), rtol=1e-12)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.linalg import solve_banded
+from scipy.special import logsumexp
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sklearn.mixture import GaussianMixture
@@ -31,9 +32,20 @@ def _rows(frames, columns, step=1):
     return np.hstack([tau, frames[:, columns]])[::step]
 
 
+def log_density(gmm, rows):
+    """``gmm.score_samples(rows)`` of a fitted full-covariance mixture, from its precision Cholesky
+    factors directly: the same numbers without scikit-learn's per-call validation, which took
+    most of a prediction's time."""
+    chol = gmm.precisions_cholesky_  # (K, D, D): precision_k = chol_k chol_k'
+    y = np.einsum("nd,kde->kne", rows, chol) - np.einsum("kd,kde->ke", gmm.means_, chol)[:, None]
+    log_det = np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+    log_prob = -0.5 * (rows.shape[1] * np.log(2 * np.pi) + np.sum(y * y, axis=2)) + (log_det + np.log(gmm.weights_))[:, None]
+    return logsumexp(log_prob, axis=0)
+
+
 def _score(gmm, rows):
     """Mean log density of the rows, each density floored at DBL_MIN."""
-    return float(np.mean(np.maximum(gmm.score_samples(rows), _LOG_DBL_MIN)))
+    return float(np.mean(np.maximum(log_density(gmm, rows), _LOG_DBL_MIN)))
 
 
 class _Model:
