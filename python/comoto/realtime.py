@@ -7,6 +7,7 @@ bring it within the protective distance of the person, and the arrival moves lat
 held.
 """
 
+import copy
 import dataclasses
 import re
 import threading
@@ -130,6 +131,8 @@ class RecedingHorizon:
         self.min_horizon = float(min_horizon)
         self.tracker_origin = as_float_array(tracker_origin, "tracker_origin", shape=(3,))
         self.skeleton = Skeleton(offsets=(skeleton or Skeleton()).offsets, world_offset=tuple(self.tracker_origin))
+        # A copy that predicts in the base frame, so that the caller's predictor is left as it was.
+        self._predictor = copy.copy(predictor).set_params(skeleton=self.skeleton)
         self._points = self.robot.cost_points()
         self._observe_lock, self._step_lock = threading.Lock(), threading.Lock()
         self._frame_times, self._frames = [], []
@@ -165,7 +168,7 @@ class RecedingHorizon:
         frame): a function of absolute times giving a :class:`HumanPrediction` at them."""
         frames, last = self._observed(t)
         samples = int(np.ceil((t + seconds - last) * RATE_HZ)) + 1
-        predicted = self.predictor.set_params(skeleton=self.skeleton).predict(frames, horizon=samples, dt=1.0 / RATE_HZ)
+        predicted = self._predictor.predict(frames, horizon=samples, dt=1.0 / RATE_HZ)
 
         def at(times):
             index = np.clip(np.round((times - last) * RATE_HZ).astype(int), 0, samples - 1)
@@ -220,7 +223,7 @@ class RecedingHorizon:
             duration = max(remaining, self.min_horizon)
             result, trajectory = self._plan(state, forecast, t, q, qd, duration, started)
             shortest = re.search(r"takes ([0-9.]+) s", result.status) if result.status.startswith("LimitsInfeasible") else None
-            if shortest and (state.command is None or state.command.held):
+            if shortest and resume:
                 # The arm cannot make it in time from rest (it was held): it arrives later, with
                 # time to spare for slowing down. A moving arm keeps its last command instead.
                 duration = ARRIVAL_SLACK * float(shortest.group(1))
@@ -317,8 +320,8 @@ class RecedingHorizon:
         below = moving < self.protective_distance
         if not below.any():
             return float(moving.min()), False
-        here = np.repeat(path[:1], len(times), axis=0)
-        still = metrics.separation(person, metrics.body_points(self.robot, self._points, here)[0])
+        here = np.repeat(metrics.body_points(self.robot, self._points, path[:1])[0], len(times), axis=0)
+        still = metrics.separation(person, here)
         return float(moving.min()), bool(np.any(below & (moving < still - 1e-6)))
 
 

@@ -3,7 +3,6 @@ one time parameterization, the cubic Hermite spline through the waypoints."""
 
 import csv
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -104,7 +103,7 @@ class Trajectory:
             writer = csv.writer(out)
             writer.writerow(["time", *self.joint_names, *(f"{n}_velocity" for n in self.joint_names), *(f"{n}_acceleration" for n in self.joint_names)])
             for row in np.column_stack([self.times, self.positions, self.velocities, self.accelerations]):
-                writer.writerow([repr(float(v)) if math.isfinite(v) else v for v in row])
+                writer.writerow([repr(float(v)) for v in row])
 
     @property
     def dof(self):

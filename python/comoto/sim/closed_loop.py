@@ -64,8 +64,8 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
     q0 = np.asarray(q0, dtype=float)
     active = Trajectory([t0, t0 + period], [q0, q0], robot.joint_names)
     simulation = Simulation(robot, q0, person, person_hz, t0) if execution == "mujoco" else None
-    segments, commands, switches, misses = [], [], [], 0
-    seen, t, switch = 0, t0, t0
+    segments, commands, misses = [], [], 0  # segments: (until when, the command active until then)
+    seen, t = 0, t0
     while t < end - 1e-9:
         while seen < len(frames) and frame_times[seen] <= t + 1e-9:
             loop.observe(frame_times[seen], frames[seen])
@@ -78,7 +78,6 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
             simulation.run(active, switch)
         segments.append((switch, active))
         commands.append(command)
-        switches.append(switch)
         active = command.trajectory
         t += period * max(1, int(np.ceil(command.step_time / period - 1e-9)))
     segments.append((end, active))
@@ -95,4 +94,4 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
             inside = (times >= begin) & (times < until) if until < end else times >= begin
             positions[inside], velocities[inside] = trajectory(times[inside]), trajectory(times[inside], 1)
             begin = until
-    return ClosedLoopRun(times, positions, velocities, tuple(commands), np.array(switches), int(misses), run, tuple(robot.joint_names))
+    return ClosedLoopRun(times, positions, velocities, tuple(commands), np.array([until for until, _ in segments[:-1]]), int(misses), run, tuple(robot.joint_names))

@@ -49,7 +49,7 @@ def _add(scene, kind, size, position, rgba, rotation=np.eye(3)):
     scene.ngeom += 1
 
 
-def _decorate(scene, robot, shown, goal_tool):
+def _decorate(scene, shown, goal_tool):
     """Add the floor, goal, target and the prediction to a rendered scene."""
     import mujoco
 
@@ -99,19 +99,24 @@ class Renderer:
         """The picture (height, width, 3) of the robot at ``q`` and the person at time ``t``."""
         import mujoco
 
-        skeleton = self.shown.person[min(int(round(t * metrics.HUMAN_HZ)), len(self.shown.person) - 1)]
+        skeleton = self._skeleton(t)
         self.data.qpos[self._qadr] = q
         self.data.mocap_pos[self._mocap], self.data.mocap_quat[self._mocap] = _limb_poses(skeleton)
         mujoco.mj_forward(self.model, self.data)
         self._renderer.update_scene(self.data, self.camera)
-        _decorate(self._renderer.scene, self.robot, self.shown, self._goal_tool)
+        _decorate(self._renderer.scene, self.shown, self._goal_tool)
         image = self._renderer.render().copy()
         if caption:
             image = _caption(image, caption)
         return image
 
+    def _skeleton(self, t):
+        """The person at time ``t`` (held at the last frame)."""
+        return self.shown.person[min(int(round(t * metrics.HUMAN_HZ)), len(self.shown.person) - 1)]
+
     def separation(self, q, t):
-        skeleton = self.shown.person[min(int(round(t * metrics.HUMAN_HZ)), len(self.shown.person) - 1)]
+        """The separation metric of the robot at ``q`` and the person at time ``t`` (m)."""
+        skeleton = self._skeleton(t)
         return float(metrics.separation(skeleton[None], metrics.body_points(self.robot, self._points, np.asarray(q)[None])[0])[0])
 
 
