@@ -155,6 +155,7 @@ def covariances_with(value, index=(3, 2)):
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=10**9), comoto.InputError, "timesteps: must be between 3 and 100000"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=-5), comoto.InputError, "timesteps: expected a non-negative integer"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), timesteps=2**64), comoto.InputError, "timesteps: expected a non-negative integer"),
+        (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(7), np.zeros(7), obstacles=[comoto.Sphere(0.1, pose=[5.0, 0, 0])] * 257), comoto.InputError, "obstacles: 257 given, at most 256"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14(), legibility="fast"), comoto.InputError, "legibility: expected 'dragan' or 'comoto_code'"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(Q_START, Q_FAR), comoto.InputError, r"start: joint 3 \('joint_a4'\) = -2.54033 is outside the limits"),
         (lambda: comoto.Planner(comoto.Robot.iiwa14()).nominal(np.zeros(7), np.full(7, 2.5)), comoto.InputError, "goal: joint 1"),

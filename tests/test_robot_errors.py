@@ -33,13 +33,20 @@ def test_the_template_is_valid():
         (urdf(joints=(("j1", "revolute", "x", "b"), ("j2", "revolute", "b", "c"))), "joint 'j1': parent link 'x' does not exist"),
         (urdf(joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("j3", "revolute", "c", "b"))), "link 'b' already has parent joint 'j1'"),
         (urdf(links=("a", "b", "c", "d"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "c", "d"), ("j3", "revolute", "d", "c"))), "cycle"),
-        (urdf(xyz="0 nan 0"), "joint 'j1' origin xyz: values must be finite"),
+        (urdf(xyz="0 nan 0"), "joint 'j1' origin xyz: lengths must be finite and within 1000 m"),
+        # Finite, but a chain of them would overflow the kinematics.
+        (urdf(xyz="0 0 1e308"), "joint 'j1' origin xyz: lengths must be finite and within 1000 m, got .0.0, 0.0, 1e308."),
+        (urdf(joints=(("j1", "prismatic", "a", "b"), ("j2", "revolute", "b", "c"))).replace('lower="-1" upper="1"', 'lower="-1" upper="1e300"', 1), "joint 'j1' limit: lengths must be"),
+        (urdf(extra="").replace('<link name="b"/>', '<link name="b"><collision><geometry><sphere radius="1e200"/></geometry></collision></link>'), "link 'b' collision 0 sphere: lengths must be"),
         (urdf(extra='<mimic joint="j1"/>'), "joint 'j1': mimics joint 'j1', itself a mimic joint"),
         (urdf().replace('<limit lower="-1" upper="1" velocity="1" effort="1"/>', "", 1), "joint 'j1': has no <limit>"),
         (urdf(joints=(("j1", "floating", "a", "b"), ("j2", "revolute", "b", "c"))), "joint type Floating is not supported"),
         (urdf(links=("a", "b", "c"), joints=(("j1", "revolute", "a", "b"), ("j2", "revolute", "a", "c"))), "candidates are 'b', 'c'"),
         (urdf(links=("a", "a")), "link 'a': defined twice"),
         ('<robot name="r"></robot>', "no links"),
+        # Sizes past what the core supports (MAX_DOF, MAX_LINKS) are refused before any work.
+        (urdf(links=[f"l{i}" for i in range(34)], joints=[(f"j{i}", "revolute", f"l{i}", f"l{i + 1}") for i in range(33)]), "33 actuated joints, more than the 32 supported"),
+        (urdf(links=[f"l{i}" for i in range(10_001)], joints=()), "has 10001 links, more than the 10000 supported"),
     ],
 )
 def test_bad_urdf(text, message):
@@ -150,6 +157,8 @@ def test_error_hierarchy():
     assert issubclass(comoto.URDFError, comoto.ComotoError) and issubclass(comoto.URDFError, ValueError)
     assert issubclass(comoto.MeshError, comoto.URDFError)
     assert issubclass(comoto.UnknownLinkError, LookupError)
+    assert issubclass(comoto.MissingDataError, FileNotFoundError) and issubclass(comoto.InternalError, RuntimeError)
+    assert all(issubclass(getattr(comoto, name), comoto.ComotoError) for name in comoto.__all__ if name.endswith("Error"))
 
 
 def test_the_extension_refuses_bad_shapes_instead_of_panicking():

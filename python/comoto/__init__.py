@@ -5,7 +5,7 @@ geometry and optimizer live in a Rust core (:mod:`comoto._core`); this package i
 """
 
 from ._core import __version__
-from .errors import ComotoError, GeometryError, InputError, InputTypeError, MeshError, UnknownLinkError, URDFError
+from .errors import ComotoError, GeometryError, InputError, InputTypeError, InternalError, MeshError, MissingDataError, UnknownLinkError, URDFError
 from .geometry import Box, Capsule, ConvexHull, Cylinder, Obstacle, Sphere
 from .planner import PlanResult, Planner, Weights
 from .prediction import SKELETON_JOINTS, HumanPrediction
@@ -39,4 +39,6 @@ __all__ = [
     "InputTypeError",
     "UnknownLinkError",
     "GeometryError",
+    "MissingDataError",
+    "InternalError",
 ]

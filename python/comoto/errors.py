@@ -35,4 +35,9 @@ class GeometryError(ComotoError, ValueError):
     """A degenerate shape or an unanswerable geometric query."""
 
 
-__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "InputTypeError", "MissingDataError", "UnknownLinkError", "GeometryError"]
+class InternalError(ComotoError, RuntimeError):
+    """A fault inside comoto's core, never one of the input (a panic, caught where pyo3 would raise
+    a ``BaseException``): please report it with the call that raised it."""
+
+
+__all__ = ["ComotoError", "URDFError", "MeshError", "InputError", "InputTypeError", "MissingDataError", "UnknownLinkError", "GeometryError", "InternalError"]

@@ -13,6 +13,10 @@ use crate::sco::{ScoResult, ScoSettings, solve};
 use crate::trajectory::RobotPoints;
 use crate::{Error, Result, Robot};
 
+/// The most obstacles a problem may have: each adds a distance query per link and waypoint to
+/// every step of the optimizer, so a cluttered scene wants a coarser model (fewer, larger shapes).
+pub const MAX_OBSTACLES: usize = 256;
+
 /// Weights of the CoMOTO objective; `None` leaves a term out.
 ///
 /// The defaults are the CoMOTO authors' (distance 2000, visibility 1.5, legibility 2000,
@@ -148,18 +152,22 @@ impl Planner {
         Ok(problem)
     }
 
-    fn add_obstacles(&self, problem: &mut Problem, obstacles: &[Obstacle]) {
+    fn add_obstacles(&self, problem: &mut Problem, obstacles: &[Obstacle]) -> Result<()> {
+        if obstacles.len() > MAX_OBSTACLES {
+            return Err(Error::argument("obstacles", format!("{} given, at most {MAX_OBSTACLES} are supported", obstacles.len())));
+        }
         if !obstacles.is_empty() {
             let s = &self.settings;
             problem.add_constraint(Box::new(Collision::new(self.robot.clone(), obstacles.to_vec(), s.d_safe_m, s.collision_substeps)));
         }
+        Ok(())
     }
 
     /// The nominal planner's problem: joint velocity (weight 1), obstacles as constraints.
     pub fn nominal_problem(&self, start: Vec<f64>, goal: Vec<f64>, obstacles: &[Obstacle]) -> Result<Problem> {
         let mut problem = self.base_problem(start, goal)?;
         problem.add_cost(1.0, Box::new(JointVelocity))?;
-        self.add_obstacles(&mut problem, obstacles);
+        self.add_obstacles(&mut problem, obstacles)?;
         Ok(problem)
     }
 
@@ -208,7 +216,7 @@ impl Planner {
         add(weights.smoothness, Box::new(smoothness))?;
         add(weights.path_length, Box::new(PathLength))?;
         add(weights.joint_velocity, Box::new(JointVelocity))?;
-        self.add_obstacles(&mut problem, obstacles);
+        self.add_obstacles(&mut problem, obstacles)?;
         Ok(problem)
     }
 

@@ -151,7 +151,8 @@ fn apply(text: &str, mutation: &Mutation) -> String {
     }
 }
 
-/// Reads `text`; a robot it returns must have finite kinematics at its limits and in between.
+/// Reads `text`; a robot it returns must have finite kinematics and Jacobians at its limits and
+/// in between.
 fn check(text: &str) -> Result<(), TestCaseError> {
     let mut load_mesh = |_: &std::path::Path| -> Result<Vec<Point3<f64>>, String> {
         Ok(vec![Point3::new(0.0, 0.0, 0.0), Point3::new(0.1, 0.0, 0.0), Point3::new(0.0, 0.1, 0.0), Point3::new(0.0, 0.0, 0.1)])
@@ -167,6 +168,8 @@ fn check(text: &str) -> Result<(), TestCaseError> {
             let frames = robot.fk(&q).map_err(|e| TestCaseError::fail(format!("fk failed ({e}) on:\n{text}")))?;
             prop_assert!(frames.iter().all(|f| f.translation.vector.iter().chain(f.rotation.coords.iter()).all(|v| v.is_finite())),
                          "non-finite kinematics on:\n{text}");
+            let jacobian = robot.jacobian(&q, robot.tip_link(), &Point3::origin()).map_err(|e| TestCaseError::fail(format!("jacobian failed ({e}) on:\n{text}")))?;
+            prop_assert!(jacobian.iter().all(|v| v.is_finite()), "non-finite Jacobian on:\n{text}");
         }
     }
     Ok(())

@@ -16,13 +16,45 @@ pub fn py_err(error: Error) -> PyErr {
         Error::UnknownLink { .. } => "UnknownLinkError",
         Error::Geometry(_) => "GeometryError",
     };
+    comoto_error(name, error.to_string())
+}
+
+fn comoto_error(name: &str, message: String) -> PyErr {
     Python::attach(|py| {
         let class = py.import("comoto.errors").and_then(|m| m.getattr(name)).and_then(|c| Ok(c.cast_into::<PyType>()?));
         match class {
-            Ok(class) => PyErr::from_type(class, error.to_string()),
+            Ok(class) => PyErr::from_type(class, message),
             Err(import_error) => import_error,
         }
     })
+}
+
+/// How a guarded core call failed: with an error of the caller's input, or with a panic.
+pub enum Fault {
+    Core(Error),
+    Panic(String),
+}
+
+impl From<Fault> for PyErr {
+    fn from(fault: Fault) -> Self {
+        match fault {
+            Fault::Core(error) => py_err(error),
+            Fault::Panic(message) => comoto_error("InternalError", format!("{message} (a fault inside comoto, not in the input: please report it)")),
+        }
+    }
+}
+
+/// Runs a core call and catches a panic, which only a fault of comoto can cause: it becomes
+/// `comoto.errors.InternalError` rather than pyo3's `PanicException`, a `BaseException` that
+/// `except Exception` would let through. Needs no GIL, so it runs inside `Python::detach` too.
+pub fn guarded<T>(call: impl FnOnce() -> Result<T, Error>) -> Result<T, Fault> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)) {
+        Ok(result) => result.map_err(Fault::Core),
+        Err(payload) => {
+            let message = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned());
+            Err(Fault::Panic(message.unwrap_or_else(|| "panic".into())))
+        }
+    }
 }
 
 /// A 4x4 homogeneous transform as an isometry; the rotation block must be orthonormal.

@@ -5,7 +5,7 @@ use nalgebra::{Point3, Vector3};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{isometry, py_err, rows3};
+use crate::convert::{guarded, isometry, py_err, rows3};
 
 /// A convex obstacle posed in the robot's base frame (built by `comoto.geometry`).
 #[pyclass(frozen, name = "Obstacle", module = "comoto._core")]
@@ -15,7 +15,7 @@ pub struct PyObstacle {
 
 fn make(shape: Shape, pose: PyReadonlyArray2<'_, f64>) -> PyResult<PyObstacle> {
     let pose = isometry(pose).map_err(py_err)?;
-    Ok(PyObstacle { inner: Obstacle::new(shape, pose).map_err(py_err)? })
+    Ok(PyObstacle { inner: guarded(|| Obstacle::new(shape, pose))? })
 }
 
 #[pymethods]

@@ -12,7 +12,7 @@ use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn}
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{py_err, rows3};
+use crate::convert::{guarded, py_err, rows3};
 use crate::geometry::{PyObstacle, vector};
 use crate::robot::PyRobot;
 
@@ -36,7 +36,7 @@ impl PyHumanPrediction {
         let t = m.shape()[0];
         let means = (0..t * j).map(|k| Vector3::from_fn(|r, _| m[[k / j, k % j, r]])).collect();
         let covariances = (0..t * j).map(|k| Matrix3::from_fn(|r, s| c[[k / j, k % j, r, s]])).collect();
-        Ok(Self { inner: Arc::new(HumanPrediction::new(t, joint_names, means, covariances).map_err(py_err)?) })
+        Ok(Self { inner: Arc::new(guarded(|| HumanPrediction::new(t, joint_names, means, covariances))?) })
     }
 }
 
@@ -169,12 +169,12 @@ impl PyPlanner {
             sco: settings,
             ..Default::default()
         };
-        Ok(Self { inner: Planner::new(robot.inner.clone(), settings).map_err(py_err)? })
+        Ok(Self { inner: guarded(|| Planner::new(robot.inner.clone(), settings))? })
     }
 
     fn nominal<'py>(&self, py: Python<'py>, start: PyReadonlyArray1<'py, f64>, goal: PyReadonlyArray1<'py, f64>, obstacles_: Vec<PyRef<'py, PyObstacle>>) -> PyResult<Bound<'py, PyDict>> {
         let (start, goal, obstacles) = (vector(start), vector(goal), obstacles(obstacles_));
-        let result = py.detach(|| self.inner.nominal(start, goal, &obstacles)).map_err(py_err)?;
+        let result = py.detach(|| guarded(|| self.inner.nominal(start, goal, &obstacles)))?;
         result_dict(py, result, self.inner.robot().dof())
     }
 
@@ -199,8 +199,7 @@ impl PyPlanner {
         let initial: Vec<f64> = initial.map_or_else(|| args.scene.nominal.clone(), |a| a.as_array().iter().copied().collect());
         let start_velocity = start_velocity.map(vector);
         let result = py
-            .detach(|| self.inner.plan_from(start, start_velocity, goal, &args.scene, &args.weights, &args.obstacles, &initial))
-            .map_err(py_err)?;
+            .detach(|| guarded(|| self.inner.plan_from(start, start_velocity, goal, &args.scene, &args.weights, &args.obstacles, &initial)))?;
         result_dict(py, result, self.inner.robot().dof())
     }
 
@@ -229,8 +228,10 @@ impl PyPlanner {
         let x: Vec<f64> = trajectory.as_array().iter().copied().collect();
         let start = x[..dof].to_vec();
         let goal = goal.map_or_else(|| x[(n - 1) * dof..].to_vec(), vector);
-        let problem = self.inner.comoto_problem(start, goal, &args.scene, &args.weights, &args.obstacles).map_err(py_err)?;
-        let state = problem.state(&x).map_err(py_err)?;
-        Ok(problem.term_values(&state).into_iter().collect())
+        let values = guarded(|| {
+            let problem = self.inner.comoto_problem(start, goal, &args.scene, &args.weights, &args.obstacles)?;
+            Ok(problem.term_values(&problem.state(&x)?))
+        })?;
+        Ok(values.into_iter().collect())
     }
 }

@@ -10,7 +10,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{isometry, matrix, py_err};
+use crate::convert::{guarded, isometry, matrix, py_err};
 use crate::geometry::{PyObstacle, vector};
 
 /// A robot arm read from URDF (built by `comoto.Robot`).
@@ -46,7 +46,7 @@ impl PyRobot {
             }
             Ok((0..v.nrows()).map(|i| Point3::new(v[[i, 0]], v[[i, 1]], v[[i, 2]])).collect())
         };
-        Ok(Self { inner: Arc::new(Robot::from_urdf_str(text, &options, &mut loader).map_err(py_err)?) })
+        Ok(Self { inner: Arc::new(guarded(|| Robot::from_urdf_str(text, &options, &mut loader))?) })
     }
 
     #[staticmethod]
@@ -103,14 +103,14 @@ impl PyRobot {
 
     /// `T_base_link` of every link, in the order of `link_names`.
     fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
-        let frames = self.inner.fk(&vector(q)).map_err(py_err)?;
+        let frames = guarded(|| self.inner.fk(&vector(q)))?;
         Ok(frames.iter().map(|f| matrix(py, f)).collect())
     }
 
     /// The 6 x dof geometric Jacobian (linear rows first) of `point`, fixed in `link`.
     fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, link: &str, point: [f64; 3]) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let link = self.inner.link_index(link).map_err(py_err)?;
-        let j = self.inner.jacobian(&vector(q), link, &Point3::from(point)).map_err(py_err)?;
+        let j = guarded(|| self.inner.jacobian(&vector(q), link, &Point3::from(point)))?;
         Ok(Array2::from_shape_fn((6, j.ncols()), |(r, c)| j[(r, c)]).into_pyarray(py))
     }
 
@@ -132,7 +132,7 @@ impl PyRobot {
         let link = self.inner.link_index(link).map_err(py_err)?;
         let target = isometry(pose).map_err(py_err)?;
         let settings = IkSettings { position_tolerance, orientation_tolerance, max_iter, restarts, seed, orientation_weight };
-        let r = self.inner.ik(&target, &vector(q0), link, &settings).map_err(py_err)?;
+        let r = guarded(|| self.inner.ik(&target, &vector(q0), link, &settings))?;
         Ok((r.q, r.converged, r.position_error, r.orientation_error, r.iterations))
     }
 
@@ -141,7 +141,7 @@ impl PyRobot {
     #[allow(clippy::type_complexity)]
     fn signed_distance(&self, q: PyReadonlyArray1<'_, f64>, link: &str, obstacle: &PyObstacle) -> PyResult<(f64, [f64; 3], [f64; 3], [f64; 3], Vec<f64>)> {
         let link = self.inner.link_index(link).map_err(py_err)?;
-        let (sd, gradient) = self.inner.signed_distance(&vector(q), link, &obstacle.inner).map_err(py_err)?;
+        let (sd, gradient) = guarded(|| self.inner.signed_distance(&vector(q), link, &obstacle.inner))?;
         Ok((sd.distance, sd.point_link.coords.into(), sd.point_obstacle.coords.into(), sd.normal.into_inner().into(), gradient))
     }
 }

@@ -10,6 +10,9 @@
 use super::{ConvexModel, Cost};
 use crate::trajectory::TrajectoryState;
 
+/// An end term: the waypoints it combines, each with its coefficient, and its residuals.
+type EndTerm = ([(usize, f64); 2], Vec<f64>);
+
 /// `sum_{t=1}^{T-2} || q_{t+1} - 2 q_t + q_{t-1} ||^2`; with a start velocity `v_0`, plus
 /// `|| 2 (q_1 - q_0 - dt v_0) ||^2 + || 2 (q_{T-2} - q_{T-1}) ||^2`.
 #[derive(Debug, Clone, Default)]
@@ -26,7 +29,7 @@ impl Smoothness {
     }
 
     /// The end terms at `state`: each a combination of waypoints and its residuals.
-    fn ends(&self, state: &TrajectoryState) -> Vec<([(usize, f64); 2], Vec<f64>)> {
+    fn ends(&self, state: &TrajectoryState) -> Vec<EndTerm> {
         let (Some(step), n) = (self.start_step.as_ref(), state.n_timesteps()) else {
             return Vec::new();
         };

@@ -80,6 +80,18 @@ pub struct Link {
     pub(crate) upstream: Vec<usize>,
 }
 
+/// The most actuated joints a robot may have: the joint-space problems grow with their number
+/// times the waypoints, and an arm has 6 or 7 (a mobile manipulator or a torso a few more).
+pub const MAX_DOF: usize = 32;
+
+/// The most links a robot description may have; more is a scene or a malformed file, not an arm.
+pub const MAX_LINKS: usize = 10_000;
+
+/// The largest length a robot description may hold (m): an origin's offset, a prismatic joint's
+/// travel, a collision shape's extent. A kilometre is far beyond any arm, and keeps the kinematics
+/// of [`MAX_LINKS`] links finite, where values near `f64::MAX` would overflow them.
+pub const MAX_LENGTH_M: f64 = 1e3;
+
 /// A serial robot arm: its links, its actuated joints and their limits.
 #[derive(Debug, Clone)]
 pub struct Robot {

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::{Geometry, JointType};
 
 use super::kinematics::joint_motion;
-use super::{Joint, JointKind, Link, Motion, PackageMap, Robot};
+use super::{Joint, JointKind, Link, MAX_DOF, MAX_LENGTH_M, MAX_LINKS, Motion, PackageMap, Robot};
 use crate::geometry::{Collider, Shape};
 use crate::{Error, Result};
 
@@ -20,7 +20,8 @@ pub type MeshLoader<'a> = dyn FnMut(&Path) -> std::result::Result<Vec<Point3<f64
 pub struct UrdfOptions {
     /// First link of the chain; by default the root of the tree.
     pub base_link: Option<String>,
-    /// Last link of the chain; by default the single leaf below the base link.
+    /// Last link of the chain; by default the leaf at the end of the longest path of actuated
+    /// joints below the base link.
     pub tip_link: Option<String>,
     /// Folders of the packages that `package://` mesh paths name.
     pub packages: PackageMap,
@@ -60,6 +61,9 @@ impl Robot {
             None => default_tip(&tree, &urdf, base, &below)?,
         };
         let chain = tree.actuated_path(&urdf, base, tip);
+        if chain.len() > MAX_DOF {
+            return Err(Error::urdf("robot", format!("the chain to '{}' has {} actuated joints, more than the {MAX_DOF} supported", urdf.links[tip].name, chain.len())));
+        }
         // The chain's links in order, then the links off it (each after its parent).
         let on_chain = tree.path(base, tip);
         let order: Vec<usize> = on_chain.iter().copied().chain(below.iter().copied().filter(|l| !on_chain.contains(l))).collect();
@@ -107,6 +111,9 @@ struct Tree {
 
 impl Tree {
     fn new(urdf: &urdf_rs::Robot) -> Result<Self> {
+        if urdf.links.len() > MAX_LINKS {
+            return Err(Error::urdf("robot", format!("has {} links, more than the {MAX_LINKS} supported", urdf.links.len())));
+        }
         let mut index = HashMap::new();
         for (i, link) in urdf.links.iter().enumerate() {
             if index.insert(link.name.clone(), i).is_some() {
@@ -279,6 +286,9 @@ fn actuated_joint(joint: &urdf_rs::Joint, link: usize) -> Result<Joint> {
     if kind != JointKind::Continuous && !(lower.is_finite() && upper.is_finite() && lower <= upper) {
         return Err(Error::urdf(element, format!("limits must be finite with lower <= upper, got [{lower}, {upper}]")));
     }
+    if kind == JointKind::Prismatic {
+        lengths([lower, upper], || format!("{element} limit"))?;
+    }
     let velocity = if limit.velocity > 0.0 { limit.velocity } else { f64::INFINITY };
     if limit.velocity.is_nan() || limit.velocity < 0.0 {
         return Err(Error::urdf(element, format!("velocity limit must be non-negative, got {}", limit.velocity)));
@@ -294,8 +304,17 @@ fn vector(v: &[f64; 3], element: impl Fn() -> String) -> Result<Vector3<f64>> {
     }
 }
 
+/// Lengths (m), within [`MAX_LENGTH_M`] of zero.
+fn lengths<const N: usize>(v: [f64; N], element: impl Fn() -> String) -> Result<[f64; N]> {
+    if v.iter().all(|c| c.abs() <= MAX_LENGTH_M) {
+        Ok(v)
+    } else {
+        Err(Error::urdf(element(), format!("lengths must be finite and within {MAX_LENGTH_M} m, got {v:?}")))
+    }
+}
+
 fn pose(p: &urdf_rs::Pose, element: impl Fn() -> String) -> Result<Isometry3<f64>> {
-    let xyz = vector(&p.xyz.0, || format!("{} xyz", element()))?;
+    let xyz = Vector3::from(lengths(p.xyz.0, || format!("{} xyz", element()))?);
     let rpy = vector(&p.rpy.0, || format!("{} rpy", element()))?;
     Ok(Isometry3::from_parts(Translation3::from(xyz), UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z)))
 }
@@ -306,15 +325,25 @@ fn colliders(link: &urdf_rs::Link, options: &UrdfOptions, load_mesh: &mut MeshLo
         let element = format!("link '{}' collision {i}", link.name);
         let origin = pose(&collision.origin, || format!("{element} origin"))?;
         let shape = match &collision.geometry {
-            Geometry::Box { size } => Shape::Box { half_extents: vector(&size.0, || format!("{element} box"))? / 2.0 },
-            Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
-            Geometry::Cylinder { radius, length } => Shape::Cylinder { radius: *radius, half_length: length / 2.0 },
-            Geometry::Capsule { radius, length } => Shape::Capsule { radius: *radius, half_length: length / 2.0 },
+            Geometry::Box { size } => Shape::Box { half_extents: Vector3::from(lengths(size.0, || format!("{element} box"))?) / 2.0 },
+            Geometry::Sphere { radius } => {
+                let [radius] = lengths([*radius], || format!("{element} sphere"))?;
+                Shape::Sphere { radius }
+            }
+            Geometry::Cylinder { radius, length } => {
+                let [radius, length] = lengths([*radius, *length], || format!("{element} cylinder"))?;
+                Shape::Cylinder { radius, half_length: length / 2.0 }
+            }
+            Geometry::Capsule { radius, length } => {
+                let [radius, length] = lengths([*radius, *length], || format!("{element} capsule"))?;
+                Shape::Capsule { radius, half_length: length / 2.0 }
+            }
             Geometry::Mesh { filename, scale } => {
                 let path = options.packages.resolve(filename, &options.base_dir)?;
                 let scale = vector(&scale.map_or([1.0; 3], |s| s.0), || format!("{element} mesh scale"))?;
                 let points = load_mesh(&path).map_err(|message| Error::Mesh { path: path.display().to_string(), message })?;
-                Shape::ConvexHull { points: points.into_iter().map(|p| Point3::from(p.coords.component_mul(&scale))).collect() }
+                let points = points.into_iter().map(|p| lengths(p.coords.component_mul(&scale).into(), || format!("{element} mesh {} scaled", path.display())));
+                Shape::ConvexHull { points: points.map(|p| p.map(Point3::from)).collect::<Result<_>>()? }
             }
         };
         out.push(Collider::new(shape, origin).map_err(|e| Error::urdf(&element, e.to_string()))?);
