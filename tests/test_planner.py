@@ -1,6 +1,7 @@
 """The CoMOTO planner: each cost against a numpy implementation of its formula, the paper's setup
 end to end, bad input, and planning from two threads at once."""
 
+import re
 
 import numpy as np
 import pytest
@@ -287,3 +288,25 @@ def test_comoto_plan_on_the_shipped_example_writes_a_plan_within_limits_that_rea
     bad.write_text(EXAMPLE.read_text().replace('shape = "box"', 'shape = "cone"'))
     assert main(["plan", str(bad), "--out", str(out)]) == 2
     assert "obstacles[0].shape' must be box, sphere, cylinder or capsule" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        ("timesteps = 20", 'timesteps = "20"', "field 'plan.timesteps' must be an integer, got '20'"),
+        ("dt = 0.1", "dt = true", "field 'plan.dt' must be a number, got True"),
+        ("seed = 0", "seed = 0.5", "field 'person.seed' must be an integer"),
+        ("radius = 0.05", 'radius = "big"', "field 'obstacles[1].radius' must be a number"),
+        ("candidate_goals = [[0.478, 0.0, 0.07]]", "candidate_goals = [[0.478, 0.0]]", "field 'target.candidate_goals' must be a list of [x, y, z] points"),
+        ('urdf = "builtin"', 'urdf = "robot.urdf"\npackages = ["a"]', "[packages] must be a table"),
+    ],
+)
+def test_a_plan_file_with_a_field_of_the_wrong_type_names_it(tmp_path, old, new, message):
+    from comoto.plan_file import EXAMPLE, PlanFileError, load_and_plan
+
+    text = EXAMPLE.read_text()
+    assert old in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new, 1))
+    with pytest.raises(PlanFileError, match=re.escape(message)):
+        load_and_plan(bad)

@@ -174,3 +174,24 @@ def test_the_extension_refuses_bad_shapes_instead_of_panicking():
         planner._core.evaluate(np.zeros((0, 7)), person._core, nominal, (0.0, 0.0, 0.0), np.zeros((0, 3)), {}, [])
     with pytest.raises(comoto.InputError, match="candidate_goals"):
         planner._core.evaluate(nominal, person._core, nominal, (0.0, 0.0, 0.0), np.zeros((2, 2)), {}, [])
+
+
+def test_a_joint_without_a_velocity_limit_is_unlimited_and_plans():
+    """URDF's velocity="0" (or none) means no limit: it is infinite on the robot, and a plan runs
+    with the other joints' limits alone, never with an infinity in a subproblem."""
+    robot = comoto.Robot.from_urdf_string(urdf().replace('velocity="1"', 'velocity="0"', 1))
+    assert robot.velocity_limits[0] == np.inf and robot.velocity_limits[1] == 1.0
+    planner = comoto.Planner(robot, timesteps=10, dt=0.1)
+    # 1.8 rad in 0.9 s: more than twice the limit the other joint has.
+    result = planner.nominal([-0.9, 0.0], [0.9, 0.0])
+    assert result.success, result.status
+    assert result.trajectory.peak_ratio(robot.velocity_limits)[1] <= 1.0 + 1e-6
+    result.trajectory.check_limits(**planner.limits)
+    with pytest.raises(comoto.InputError, match=r"velocity_limits: must be positive \(inf for no limit\)"):
+        comoto.Planner(robot, velocity_limits=[0.0, 1.0])
+    assert "shortest takes" in planner.nominal([0.0, -0.9], [0.0, 0.9]).status
+
+
+def test_package_paths_must_be_a_mapping():
+    with pytest.raises(comoto.InputTypeError, match="package_paths: expected a mapping of package names to folders, got list"):
+        comoto.Robot.from_urdf_string(urdf(), package_paths=["pkg"])

@@ -42,16 +42,26 @@ def _vector(section, key, where, path, length=None):
     return value
 
 
+def _number(section, key, where, path, default, kind=float):
+    value = section.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int if kind is int else (int, float)):
+        raise PlanFileError(f"'{path}': field '{where}.{key}' must be {'an integer' if kind is int else 'a number'}, got {value!r}")
+    return kind(value)
+
+
 def _obstacle(spec, k, path):
     where = f"obstacles[{k}]"
+    if not isinstance(spec, dict):
+        raise PlanFileError(f"'{path}': {where} must be a table ([[obstacles]])")
     shape = spec.get("shape")
     position = _vector(spec, "position", where, path, 3)
     if shape == "box":
         return Box(_vector(spec, "size", where, path, 3), pose=position)
     if shape == "sphere":
-        return Sphere(float(spec.get("radius", 0)), pose=position)
+        return Sphere(_number(spec, "radius", where, path, 0.0), pose=position)
     if shape in ("cylinder", "capsule"):
-        return (Cylinder if shape == "cylinder" else Capsule)(float(spec.get("radius", 0)), float(spec.get("length", 0)), pose=position)
+        size = (_number(spec, key, where, path, 0.0) for key in ("radius", "length"))
+        return (Cylinder if shape == "cylinder" else Capsule)(*size, pose=position)
     raise PlanFileError(f"'{path}': field '{where}.shape' must be box, sphere, cylinder or capsule, got {shape!r}")
 
 
@@ -67,7 +77,8 @@ def load_and_plan(path):
     if urdf == "builtin":
         robot = Robot.iiwa14()
     else:
-        packages = {name: (path.parent / folder) for name, folder in robot_spec.get("packages", {}).items()}
+        packages = _section(robot_spec, "packages", path, required=False)
+        packages = {name: (path.parent / str(folder)) for name, folder in packages.items()}
         robot = Robot.from_urdf(path.parent / urdf, package_paths=packages, tip_link=robot_spec.get("tip_link"))
     start, goal = (_vector(plan_spec, key, "plan", path, robot.dof) for key in ("start", "goal"))
     limits = plan_spec.get("velocity_limits", "urdf")
@@ -77,13 +88,13 @@ def load_and_plan(path):
     unknown = set(weights_spec) - {f.name for f in dataclasses.fields(Weights)}
     if unknown:
         raise PlanFileError(f"'{path}': unknown weights {', '.join(sorted(unknown))}")
-    weights = dataclasses.replace(Weights(), **{k: float(v) for k, v in weights_spec.items()})
-    planner = Planner(robot, timesteps=int(plan_spec.get("timesteps", 20)), dt=float(plan_spec.get("dt", 0.1)), weights=weights,
-                      velocity_limits=None if limits == "none" else "urdf")
+    weights = dataclasses.replace(Weights(), **{k: _number(weights_spec, k, "weights", path, None) for k in weights_spec})
+    timesteps, dt = _number(plan_spec, "timesteps", "plan", path, 20, int), _number(plan_spec, "dt", "plan", path, 0.1)
+    planner = Planner(robot, timesteps=timesteps, dt=dt, weights=weights, velocity_limits=None if limits == "none" else "urdf")
 
-    kind = person_spec.get("kind", "synthetic")
+    kind, seed = person_spec.get("kind", "synthetic"), _number(person_spec, "seed", "person", path, 0, int)
     if kind == "synthetic":
-        motion = synthetic(int(person_spec.get("index", 0)) + 1, seed=int(person_spec.get("seed", 0)))[-1]
+        motion = synthetic(_number(person_spec, "index", "person", path, 0, int) + 1, seed=seed)[-1]
     elif kind == "recorded":
         motions, _ = load_recorded(path.parent / person_spec.get("data", ""))
         wanted = f"traj_{person_spec.get('trajectory')}"
@@ -93,7 +104,7 @@ def load_and_plan(path):
         motion = matches[0]
     else:
         raise PlanFileError(f"'{path}': field 'person.kind' must be 'synthetic' or 'recorded', got {kind!r}")
-    training = synthetic(100, seed=int(person_spec.get("seed", 0)) + 1)
+    training = synthetic(100, seed=seed + 1)
     origin = tuple(_vector(person_spec, "origin", "person", path, 3))
     predictor = {"gmm": lambda: ReachPredictor(random_state=0).fit(training + [m.still() for m in training]),
                  "constant-position": lambda: ConstantPosition().fit(training)}.get(person_spec.get("predictor", "gmm"))
@@ -103,8 +114,14 @@ def load_and_plan(path):
 
     target_spec = _section(data, "target", path, required=False)
     target = _vector(target_spec, "object", "target", path, 3) if "object" in target_spec else None
-    goals = np.reshape(np.asarray(target_spec.get("candidate_goals", []), dtype=float), (-1, 3))
-    obstacles = [_obstacle(o, k, path) for k, o in enumerate(data.get("obstacles", []))]
+    try:
+        goals = np.asarray(target_spec.get("candidate_goals", []), dtype=float).reshape(-1, 3)
+    except (TypeError, ValueError):
+        raise PlanFileError(f"'{path}': field 'target.candidate_goals' must be a list of [x, y, z] points") from None
+    obstacles = data.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise PlanFileError(f"'{path}': obstacles must be an array of tables ([[obstacles]])")
+    obstacles = [_obstacle(o, k, path) for k, o in enumerate(obstacles)]
     if target is None and weights.visibility is not None:
         weights = dataclasses.replace(weights, visibility=None)
     result = planner.plan(start, goal, human, target_object=target, candidate_goals=goals, obstacles=obstacles, weights=weights)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._validation import as_float_array
+from ._validation import as_float_array, as_rate_limits
 from .errors import InputError, InputTypeError
 from .prediction import HumanPrediction
 from .geometry import Obstacle
@@ -143,10 +143,10 @@ class Planner:
                 raise InputError(f"velocity_limits: expected None, 'urdf' or an array, got {velocity_limits!r}")
             velocity = robot.velocity_limits.tolist()
         else:
-            velocity = as_float_array(velocity_limits, "velocity_limits", shape=(robot.dof,)).tolist()
+            velocity = as_rate_limits(velocity_limits, "velocity_limits", robot.dof).tolist()
         acceleration = None
         if acceleration_limits is not None:
-            acceleration = as_float_array(acceleration_limits, "acceleration_limits", shape=(robot.dof,)).tolist()
+            acceleration = as_rate_limits(acceleration_limits, "acceleration_limits", robot.dof).tolist()
         if weights is not None and not isinstance(weights, Weights):
             raise InputError(f"weights: expected comoto.Weights, got {type(weights).__name__}")
         sco = {k: float(v) for k, v in (("max_iter", max_iter), ("trust_box_size", trust_box_size), ("min_approx_improve", min_approx_improve),

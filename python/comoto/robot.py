@@ -1,6 +1,7 @@
 """The robot model: a serial arm read from URDF, its forward kinematics, Jacobians and signed
 distances to obstacles. Units: metres and radians; poses are 4x4 transforms in the base frame."""
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
 
@@ -9,7 +10,7 @@ import numpy as np
 from . import _core
 from ._mesh import read_vertices
 from ._validation import as_float_array
-from .errors import InputError, URDFError
+from .errors import InputError, InputTypeError, URDFError
 
 _DATA = Path(__file__).parent / "data"
 
@@ -96,6 +97,8 @@ class Robot:
     @classmethod
     def from_urdf_string(cls, text, base_dir=".", package_paths=None, base_link=None, tip_link=None):
         """Read URDF text; relative mesh paths start from ``base_dir``. See :meth:`from_urdf`."""
+        if package_paths is not None and not isinstance(package_paths, Mapping):
+            raise InputTypeError(f"package_paths: expected a mapping of package names to folders, got {type(package_paths).__name__}")
         packages = {str(name): str(Path(root).resolve()) for name, root in (package_paths or {}).items()}
         meshes = []
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from ._validation import as_float_array
+from ._validation import as_float_array, as_rate_limits
 from .errors import InputError
 
 
@@ -174,7 +174,7 @@ class Trajectory:
     def peak_ratio(self, limits, derivative=1):
         """Per joint, the peak of ``|velocity|`` (or ``|acceleration|`` with ``derivative=2``)
         over the motion divided by ``limits`` (dof,)."""
-        limits = as_float_array(limits, "limits", shape=(self.dof,))
+        limits = as_rate_limits(limits, "limits", self.dof)
         lo, _, hi, _ = self.extremes(derivative)
         return np.maximum(np.abs(lo), np.abs(hi)) / limits
 
@@ -189,7 +189,7 @@ class Trajectory:
             checks.append(("position", hi > as_float_array(upper, "upper", shape=(self.dof,)) + atol, hi, t_hi, upper))
         for name, limit, derivative in (("velocity", velocity, 1), ("acceleration", acceleration, 2)):
             if limit is not None:
-                limit = as_float_array(limit, f"{name}_limits", shape=(self.dof,))
+                limit = as_rate_limits(limit, f"{name}_limits", self.dof)
                 vlo, tvlo, vhi, tvhi = self.extremes(derivative)
                 peak_at_max = np.abs(vhi) >= np.abs(vlo)
                 peak, when = np.where(peak_at_max, vhi, vlo), np.where(peak_at_max, tvhi, tvlo)
