@@ -124,6 +124,7 @@ def test_mesh_paths(tmp_path):
         ([0, 0, 0, np.nan, 0, 0, 0], "q: contains NaN"),
         ([0, 0, 0, np.inf, 0, 0, 0], "q: contains NaN or infinite"),
         (["a"] * 7, "q: expected an array of numbers"),
+        (np.zeros(7) + 1j, "q: expected real numbers, got complex ones"),  # once cast to real, silently
     ],
 )
 def test_bad_configuration(q, message):
@@ -195,3 +196,8 @@ def test_a_joint_without_a_velocity_limit_is_unlimited_and_plans():
 def test_package_paths_must_be_a_mapping():
     with pytest.raises(comoto.InputTypeError, match="package_paths: expected a mapping of package names to folders, got list"):
         comoto.Robot.from_urdf_string(urdf(), package_paths=["pkg"])
+
+
+def test_joint_names_must_be_strings():
+    with pytest.raises(comoto.InputError, match="joint_names: expected 1 strings, got \\[1\\]"):
+        comoto.Trajectory([0.0, 1.0], [[0.0], [1.0]], [1])
