@@ -117,7 +117,15 @@ def test_synthetic_is_seeded_and_still_motions_hold_the_final_pose():
     assert not np.array_equal(a[0].frames, c[0].frames)
     still = synthetic(3, kind="still", seed=1)
     assert all(m.kind == "still" and m.n_frames == 250 for m in still)
-    np.testing.assert_array_equal(still[0].frames, np.repeat(a[0].frames[-1:], 250, axis=0))
+    np.testing.assert_array_equal(a[0].still(drift=False).frames, np.repeat(a[0].frames[-1:], 250, axis=0))
+    # Held as a person holds a pose: from the final frame, drifting smoothly by millimetres to
+    # centimetres, the same each time.
+    np.testing.assert_array_equal(still[0].frames[0], a[0].frames[-1])
+    np.testing.assert_array_equal(still[0].frames, a[0].still().frames)
+    drift = np.linalg.norm(still[0].joints[-1] - still[0].joints[0], axis=1)
+    assert np.all(drift > 1e-4) and np.all(drift < 0.05)
+    assert np.abs(np.diff(still[0].frames, n=2, axis=0)).max() < 1e-3  # no jumps: smooth
+    assert not np.array_equal(still[0].frames - still[0].frames[0], still[1].frames - still[1].frames[0])
     with pytest.raises(ValueError, match="kind"):
         synthetic(1, kind="run")
 

@@ -12,16 +12,19 @@ import comoto
 from comoto.human import Motion, ReachPredictor, gmr, synthetic
 
 
-def brute_force_conditional(gmm, tau):
-    """p(x | tau) of a fitted mixture, from each component's precision matrix and the marginal
-    densities of tau: the exact mean and covariance of the conditional mixture."""
+def brute_force_conditional(gmm, inputs):
+    """p(x | inputs) of a fitted mixture whose first dimensions are the inputs, from each
+    component's precision matrix and the marginal densities of the inputs: the exact mean and
+    covariance of the conditional mixture."""
+    inputs = np.atleast_1d(inputs)
+    d = len(inputs)
     responsibilities, means, covariances = [], [], []
     for w, mu, sigma in zip(gmm.weights_, gmm.means_, gmm.covariances_):
         precision = np.linalg.inv(sigma)
-        cov = np.linalg.inv(precision[1:, 1:])
-        means.append(mu[1:] - cov @ precision[1:, :1] @ [tau - mu[0]])
+        cov = np.linalg.inv(precision[d:, d:])
+        means.append(mu[d:] - cov @ precision[d:, :d] @ (inputs - mu[:d]))
         covariances.append(cov)
-        responsibilities.append(w * multivariate_normal(mu[0], sigma[0, 0]).pdf(tau))
+        responsibilities.append(w * multivariate_normal(mu[:d], sigma[:d, :d]).pdf(inputs))
     beta = np.array(responsibilities) / np.sum(responsibilities)
     mean = np.einsum("k,ka->a", beta, means)
     second = sum(b * (c + np.outer(m, m)) for b, c, m in zip(beta, covariances, means))
@@ -40,6 +43,18 @@ def test_gmr_matches_the_brute_force_conditional(rng):
         np.testing.assert_allclose(mean[i], expected_mean, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(cov_mixture[i], expected_cov, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(cov_calinon[i], np.einsum("k,kab->ab", beta**2, component_covariances), rtol=1e-9, atol=1e-12)
+
+
+def test_gmr_on_several_inputs_matches_the_brute_force_conditional(rng):
+    data = rng.normal(size=(800, 5))
+    data[:, 2:] += np.sin(data[:, :1]) + 0.5 * data[:, 1:2] ** 2
+    gmm = GaussianMixture(4, random_state=0).fit(data)
+    inputs = np.array([[0.0, 0.0], [1.0, -0.5], [-2.0, 1.5]])
+    mean, covariance = gmr(gmm.weights_, gmm.means_, gmm.covariances_, inputs, cov_mode="mixture")
+    for i, x in enumerate(inputs):
+        *_, expected_mean, expected_cov = brute_force_conditional(gmm, x)
+        np.testing.assert_allclose(mean[i], expected_mean, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(covariance[i], expected_cov, rtol=1e-9, atol=1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -133,7 +148,7 @@ def test_evaluation_scores_only_what_follows_the_observation():
             return comoto.HumanPrediction(np.arange(horizon) * dt, means, np.tile(np.eye(3) * 1e-6, (horizon, 11, 1, 1)))
 
         def classify(self, observed):
-            return "still" if np.ptp(observed, axis=0).max() == 0 else "reach"
+            return "still" if np.ptp(observed, axis=0).max() < 0.05 else "reach"
 
     motions = synthetic(3, seed=4)
     by_first_frame = {m.frames[0].tobytes(): m for m in motions}
@@ -149,17 +164,22 @@ def test_predict_eval_cross_validates_beside_the_constant_position_reference(rec
     from comoto.cli import main
 
     out = tmp_path / "figures.json"
+    plot = tmp_path / "moments.png"
     assert main(["predict-eval", "--train", str(recorded_dir), "--test", str(recorded_dir), "--folds", "2", "--n-train", "30",
-                 "--json", str(out)]) == 0
+                 "--json", str(out), "--from-any-moment", "--max-window-end", "1.25", "--plot", str(plot)]) == 0
     printed = capsys.readouterr().out
-    assert "fold 2/2" in printed and "constant position" in printed
+    assert "fold 2/2" in printed and "constant position" in printed and "window GMR" in printed and "from any moment" in printed
+    assert plot.stat().st_size > 10_000
     figures = json.loads(out.read_text())
     assert figures["folds"] == 2 and len(figures["per_fold"]["gmm"]) == 2
     # Each reach is a test reach once: the folds' test sets make up the folder.
     assert sum(f["n_test"] for f in figures["per_fold"]["gmm"]) == sum(f["n_test"] for f in figures["per_fold"]["constant-position"])
     assert figures["per_fold"]["constant-position"][0]["classification_accuracy"] is None
-    for name in ("gmm", "constant-position"):
+    for name in ("gmm", "window", "constant-position"):
         assert 0 < figures["summary"][name]["palm_fde"]["mean"] < 0.5
+        assert set(figures["from_any_moment"][name]) == {"1.0", "1.25"}
+    # From a later window, fewer reaches last long enough to be observed that far.
+    assert figures["from_any_moment"]["window"]["1.25"]["n_test"]["mean"] <= figures["from_any_moment"]["window"]["1.0"]["n_test"]["mean"]
     assert main(["predict-eval", "--train", str(recorded_dir), "--test", str(recorded_dir), "--folds", "1"]) == 2
     assert "--folds: cross-validation over one folder needs at least 2 folds" in capsys.readouterr().err
 

@@ -71,42 +71,65 @@ def _folds(train_dir, test_dir, n_train, k, seed):
     return [([train[i] for i in fit][:n_train], [train[i] for i in held]) for fit, held in splits]
 
 
+#: The predictors ``predict-eval`` compares, in its columns' order.
+PREDICTOR_NAMES = {"gmm": "GMM library", "window": "window GMR", "constant-position": "constant position"}
+
+
+def _summary(runs):
+    """Mean and SD over folds of each figure that is a number."""
+    return {metric: {"mean": float(np.mean([r[metric] for r in runs])), "sd": float(np.std([r[metric] for r in runs], ddof=1)) if len(runs) > 1 else 0.0}
+            for metric in runs[0] if isinstance(runs[0][metric], (int, float)) and not isinstance(runs[0][metric], bool)}
+
+
 def _predict_eval(args):
-    """Train the reach predictor by the paper's recipe and report its figures on unseen reaches,
-    beside the constant-position reference, over folds."""
+    """Train the reach predictors and report their figures on unseen reaches, beside the
+    constant-position reference, over folds; from the first second, and with
+    ``--from-any-moment`` from later window ends too."""
     import json
     import time
 
-    from .human import ConstantPosition, ReachPredictor, evaluate_predictor
+    from .human import ConstantPosition, ReachPredictor, WindowPredictor, evaluate_predictor
 
     folds = _folds(args.train, args.test, args.n_train, args.folds, args.seed)
-    figures = {"gmm": [], "constant-position": []}
+    ends_s = np.arange(1.0, args.max_window_end + 1e-9, 0.25) if args.from_any_moment else []
+    figures = {name: [] for name in PREDICTOR_NAMES}
+    by_end = {name: {float(e): [] for e in ends_s} for name in PREDICTOR_NAMES}
     for k, (train, test) in enumerate(folds, start=1):
-        started = time.perf_counter()
-        predictor = ReachPredictor(mode=args.mode, random_state=args.seed, verbose=1).fit(train + [m.still() for m in train])
-        fit_s = time.perf_counter() - started
-        reference = ConstantPosition().fit(train)
-        for name, model in (("gmm", predictor), ("constant-position", reference)):
-            figures[name].append({**evaluate_predictor(model, test), **({"fit_s": fit_s} if name == "gmm" else {})})
-        print(f"fold {k}/{len(folds)}: trained on {len(train)} reaches and their still versions ({args.mode}, "
-              f"{len(predictor.classes_)} classes, {fit_s:.1f} s), tested on {len(test)}")
-    summary = {}
-    for name, runs in figures.items():
-        summary[name] = {}
-        for metric in runs[0]:
-            values = [r[metric] for r in runs]
-            if isinstance(values[0], float):
-                summary[name][metric] = {"mean": float(np.mean(values)), "sd": float(np.std(values, ddof=1)) if len(values) > 1 else 0.0}
-    print(f"\n{'':>24s}  {'GMM':>16s}  {'constant position':>17s}   (mean ± SD over {len(folds)} fold(s); {figures['gmm'][0]['scored_samples']})")
-    for metric, stat in summary["gmm"].items():
-        cells = []
-        for name in figures:
-            s_ = summary[name].get(metric)
-            cells.append("n/a" if s_ is None else f"{s_['mean']:.4f} ± {s_['sd']:.4f}")
-        print(f"{metric:>24s}  {cells[0]:>16s}  {cells[1]:>17s}")
+        fit_s = {}
+        for name, make in (("gmm", lambda: ReachPredictor(mode=args.mode, random_state=args.seed, verbose=1).fit(train + [m.still() for m in train])),
+                           ("window", lambda: WindowPredictor(random_state=args.seed).fit(train)),
+                           ("constant-position", lambda: ConstantPosition().fit(train))):
+            started = time.perf_counter()
+            model = make()
+            fit_s[name] = time.perf_counter() - started
+            figures[name].append({**evaluate_predictor(model, test), "fit_s": fit_s[name]})
+            for e in ends_s:
+                by_end[name][float(e)].append(evaluate_predictor(model, test, window_end=int(round(e * 100))))
+        print(f"fold {k}/{len(folds)}: trained on {len(train)} reaches (GMM library: {args.mode}, with their still versions, "
+              f"{fit_s['gmm']:.1f} s; window GMR {fit_s['window']:.1f} s), tested on {len(test)}")
+    summary = {name: _summary(runs) for name, runs in figures.items()}
+    print(f"\n{'':>24s}" + "".join(f"  {title:>17s}" for title in PREDICTOR_NAMES.values())
+          + f"   (mean ± SD over {len(folds)} fold(s); {figures['gmm'][0]['scored_samples']})")
+    for metric in summary["gmm"]:
+        cells = ["n/a" if metric not in summary[n] else "{mean:.4f} ± {sd:.4f}".format(**summary[n][metric]) for n in PREDICTOR_NAMES]
+        print(f"{metric:>24s}" + "".join(f"  {c:>17s}" for c in cells))
+    moments = {name: {e: _summary(runs) for e, runs in ends.items()} for name, ends in by_end.items()}
+    if args.from_any_moment:
+        print("\nfrom any moment: palm FDE (cm) and 95 % coverage (%) by the observed window's end, mean over folds")
+        print(f"{'end (s)':>8s} {'reaches':>8s}" + "".join(f"  {title:>24s}" for title in PREDICTOR_NAMES.values()))
+        for e in map(float, ends_s):
+            n = sum(r["n_test"] for r in by_end["gmm"][e])
+            cells = ["{:6.2f} cm {:5.1f} %".format(100 * moments[p][e]["palm_fde"]["mean"], 100 * moments[p][e]["coverage_95"]["mean"]) for p in PREDICTOR_NAMES]
+            print(f"{e:8.2f} {n:8d}" + "".join(f"  {c:>24s}" for c in cells))
+        if args.plot:
+            from .plots import prediction_by_window_end
+
+            prediction_by_window_end(args.plot, moments, PREDICTOR_NAMES)
+            print(f"wrote {args.plot}")
     if args.json:
         with open(args.json, "w") as out:
-            json.dump({"mode": args.mode, "seed": args.seed, "folds": len(folds), "summary": summary, "per_fold": figures}, out, indent=2)
+            json.dump({"mode": args.mode, "seed": args.seed, "folds": len(folds), "summary": summary, "per_fold": figures,
+                       "from_any_moment": {p: {str(e): s for e, s in ends.items()} for p, ends in moments.items()}}, out, indent=2)
     return 0
 
 
@@ -270,6 +293,9 @@ def main(argv=None):
     evaluate.add_argument("--mode", choices=["labelled", "online"], default="labelled", help="how the library is grown (default: labelled)")
     evaluate.add_argument("--n-train", type=int, default=100, help="reaching motions to train on (each also gives a still one)")
     evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--from-any-moment", action="store_true", help="also predict from windows ending 1.0, 1.25, ... s into each motion")
+    evaluate.add_argument("--max-window-end", type=float, default=2.5, help="latest window end with --from-any-moment (s; default: 2.5)")
+    evaluate.add_argument("--plot", help="with --from-any-moment, draw FDE and coverage by window end to this PNG")
     evaluate.set_defaults(run=_predict_eval)
     plan = commands.add_parser("plan", help="plan one problem from a TOML file (comoto/data/example-plan.toml shows the format)")
     plan.add_argument("problem", help="the problem's TOML file")

@@ -1,5 +1,6 @@
-"""Pictures of the results: a radar plot per scenario like the paper's Figure 3, and the
-separation distance over time of every approach."""
+"""Pictures of the results: a radar plot per scenario like the paper's Figure 3, the
+separation distance over time of every approach, the closed loop's solve times, and the
+predictors' accuracy from any moment of a motion."""
 
 import numpy as np
 
@@ -91,5 +92,28 @@ def solve_times(path, scenario, trials, period):
     ax.set_ylabel("wall-clock time (ms)")
     ax.set_title(f"{scenario}: closed-loop steps (no solve where the loop held or kept its command)", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def prediction_by_window_end(path, table, names):
+    """Palm FDE and 95 % coverage of each predictor against the window's end (mean and SD over
+    folds): ``table[predictor][end_s][metric] = {"mean": ..., "sd": ...}``."""
+    plt = _pyplot()
+    fig, (fde, coverage) = plt.subplots(1, 2, figsize=(10, 3.8))
+    for predictor, by_end in table.items():
+        ends = sorted(by_end)
+        for ax, metric in ((fde, "palm_fde"), (coverage, "coverage_95")):
+            mean, sd = (np.array([by_end[e][metric][stat] for e in ends]) * 100 for stat in ("mean", "sd"))
+            ax.errorbar(ends, mean, yerr=sd, marker="o", capsize=3, label=names[predictor])
+    fde.set_ylabel("palm FDE, 1.9 s ahead (cm)")
+    coverage.set_ylabel("true arm joints inside the 95 % ellipsoid (%)")
+    coverage.axhspan(92, 97, color="green", alpha=0.1, label="92 to 97 %")
+    coverage.set_ylim(top=101)
+    for ax in (fde, coverage):
+        ax.set_xlabel("end of the observed window (s into the motion)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Prediction from any moment: held-out reaches, mean and SD over folds", fontsize=10)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

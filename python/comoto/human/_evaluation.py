@@ -1,5 +1,5 @@
 """How well a predictor foresees recorded motion: displacement errors, coverage of the predicted
-uncertainty, and reach-versus-still classification from the first second."""
+uncertainty, and reach-versus-still classification, from the first second or any later moment."""
 
 import numpy as np
 from scipy.stats import chi2
@@ -10,26 +10,28 @@ from ._motion import RATE_HZ
 CHI2_95 = float(chi2.ppf(0.95, 3))
 
 
-def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
+def evaluate_predictor(predictor, motions, horizon=20, dt=0.1, window_end=None):
     """Figures of ``predictor`` on reaching ``motions`` it did not see, each observed for its first
-    ``predictor.n_observed`` frames and compared with the truth over the predicted horizon (the
-    truth held at its last frame past its end):
+    ``window_end`` frames (``predictor.n_observed`` by default; motions shorter than that are left
+    out) and compared with the truth over the predicted horizon (the truth held at its last frame
+    past its end: the person has stopped):
 
     ``palm_ade``, ``palm_fde``, ``elbow_ade``, ``elbow_fde`` (m): mean and final displacement of the
     predicted mean; ``coverage_95``: fraction of true arm-joint positions inside the predicted 95 %
-    ellipsoid; ``classification_accuracy``: each motion classified as a reach and its still version
-    (final pose held) as still, for predictors that classify (``None`` otherwise); ``n_test``;
+    ellipsoid (``palm_coverage_95``, ``elbow_coverage_95``: of those joints alone); ``classification_accuracy``: each motion classified as a reach and its still version
+    (final pose held) as still, for predictors that classify, from the default window (``None``
+    otherwise); ``n_test``;
     ``scored_samples``, which samples these count.
 
     Only samples strictly after the last observed frame count: the first predicted sample is that
     frame, which a predictor knows, and scoring it would flatter every figure.
     """
-    motions = list(motions)
+    n_obs = predictor.n_observed if window_end is None else window_end
+    motions = [m for m in motions if m.n_frames >= n_obs]
     if horizon < 2:
         raise ValueError("horizon: at least 2 samples, the first being the last observed frame")
     if not motions:
-        raise ValueError("motions: nothing to evaluate")
-    n_obs = predictor.n_observed
+        raise ValueError(f"motions: none has the {n_obs} frames to observe")
     step = int(round(dt * RATE_HZ))
     palm, elbow, inside, correct = [], [], [], []
     for motion in motions:
@@ -42,16 +44,18 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1):
         d = truth[1:] - prediction.means[1:, :4]
         m2 = np.einsum("tja,tjab,tjb->tj", d, np.linalg.inv(prediction.covariances[1:, :4]), d)
         inside.append(m2 <= CHI2_95)
-        if hasattr(predictor, "classify"):
+        if hasattr(predictor, "classify") and window_end is None:
             correct.append(predictor.classify(motion.frames[:n_obs]) == "reach")
             correct.append(predictor.classify(motion.still().frames[:n_obs]) == "still")
-    palm, elbow = np.array(palm), np.array(elbow)
+    palm, elbow, inside = np.array(palm), np.array(elbow), np.array(inside)  # inside: (motions, samples, joints)
     return {
         "palm_ade": float(palm.mean()),
         "palm_fde": float(palm[:, -1].mean()),
         "elbow_ade": float(elbow.mean()),
         "elbow_fde": float(elbow[:, -1].mean()),
         "coverage_95": float(np.mean(inside)),
+        "palm_coverage_95": float(np.mean(inside[..., 3])),
+        "elbow_coverage_95": float(np.mean(inside[..., 1])),
         "classification_accuracy": float(np.mean(correct)) if correct else None,
         "n_test": len(motions),
         "scored_samples": f"1 to {horizon - 1} of the prediction ({dt:g} to {(horizon - 1) * dt:g} s after the last observed frame)",

@@ -1,25 +1,30 @@
-"""Gaussian mixture regression on time: the conditional of a joint mixture over ``[tau, x]``
-given ``tau``."""
+"""Gaussian mixture regression: the conditional of a joint mixture over ``[inputs, x]`` given the
+inputs (time alone for the reach library, a motion's current state for the window predictor)."""
 
 import numpy as np
 from scipy.special import logsumexp
 
 
-def gmr(weights, means, covariances, tau, cov_mode="calinon"):
-    """Mean ``(n, D-1)`` and covariance ``(n, D-1, D-1)`` of ``x`` given ``tau`` (n,), for a mixture
-    whose first dimension is ``tau``.
+def gmr(weights, means, covariances, inputs, cov_mode="calinon"):
+    """Mean ``(n, D-d)`` and covariance ``(n, D-d, D-d)`` of ``x`` given ``inputs`` (n, d), or (n,)
+    for ``d = 1``, for a mixture whose first ``d`` dimensions are the inputs.
 
     ``cov_mode="calinon"`` weighs the components' conditional covariances by the squared
     responsibilities (Calinon's form, as the CoMOTO authors); ``"mixture"`` is the exact
     covariance of the conditional mixture.
     """
-    tau = np.asarray(tau, dtype=float)
-    mt, st = means[:, 0], covariances[:, 0, 0]
-    mx, sxt, sxx = means[:, 1:], covariances[:, 1:, 0], covariances[:, 1:, 1:]
-    log_beta = np.log(weights) - 0.5 * (np.log(2 * np.pi * st) + (tau[:, None] - mt) ** 2 / st)
+    inputs = np.asarray(inputs, dtype=float)
+    inputs = inputs[:, None] if inputs.ndim == 1 else inputs
+    d = inputs.shape[1]
+    mi, mx = means[:, :d], means[:, d:]
+    sii, sxi, sxx = covariances[:, :d, :d], covariances[:, d:, :d], covariances[:, d:, d:]
+    diff = inputs[:, None, :] - mi[None]  # (n, K, d)
+    solved = np.linalg.solve(sii[None], diff[..., None])[..., 0]  # sii^-1 (input - mean), (n, K, d)
+    log_det = np.linalg.slogdet(sii)[1]
+    log_beta = np.log(weights) - 0.5 * (d * np.log(2 * np.pi) + log_det + np.einsum("nkd,nkd->nk", diff, solved))
     beta = np.exp(log_beta - logsumexp(log_beta, axis=1, keepdims=True))  # (n, K)
-    component_means = mx[None] + sxt[None] * ((tau[:, None] - mt) / st)[..., None]  # (n, K, D-1)
-    component_covariances = sxx - np.einsum("ka,kb->kab", sxt, sxt) / st[:, None, None]  # (K, D-1, D-1)
+    component_means = mx[None] + np.einsum("kad,nkd->nka", sxi, solved)  # (n, K, D-d)
+    component_covariances = sxx - sxi @ np.linalg.solve(sii, np.swapaxes(sxi, 1, 2))  # (K, D-d, D-d)
     mean = np.einsum("nk,nka->na", beta, component_means)
     if cov_mode == "calinon":
         covariance = np.einsum("nk,kab->nab", beta**2, component_covariances)

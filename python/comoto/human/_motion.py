@@ -1,9 +1,12 @@
 """Recorded or generated right-arm motions: shoulder, elbow, wrist and palm positions (m) at
 100 Hz, one row per frame, columns x, y, z of each joint in that order."""
 
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..errors import InputError
 
 #: The recorded joints, in column order.
 ARM_JOINTS = ("right_shoulder", "right_elbow", "right_wrist", "right_palm")
@@ -11,6 +14,12 @@ ARM_JOINTS = ("right_shoulder", "right_elbow", "right_wrist", "right_palm")
 RATE_HZ = 100.0
 #: Frames of motion held to make a "still, arm out" motion (as the CoMOTO authors did).
 STILL_FRAMES = 250
+#: A still person's drift: per arm joint (shoulder, elbow, wrist, palm), the SD (m/s) of each axis
+#: of its velocity as the hold begins, and the time constant (s) over which that settles. Measured
+#: on the shared recordings' last 0.3 s (the median speed there, 12, 9, 5 and 4.5 mm/s, is 1.54
+#: SDs of a 3-D Gaussian); their frame-to-frame jitter (below 0.1 mm) is far under the drift.
+STILL_DRIFT_SD = (8.0e-3, 5.9e-3, 3.3e-3, 2.9e-3)
+STILL_SETTLE_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -44,9 +53,19 @@ class Motion:
         """Palm speed between consecutive frames (m/s)."""
         return np.linalg.norm(np.diff(self.joints[:, 3], axis=0), axis=1) * RATE_HZ
 
-    def still(self, n_frames=STILL_FRAMES):
-        """The final pose of this motion held for ``n_frames``: a "still, arm out" motion."""
-        return Motion(f"{self.name}-still", np.repeat(self.frames[-1:], n_frames, axis=0), "still")
+    def still(self, n_frames=STILL_FRAMES, drift=True, seed=None):
+        """The final pose of this motion held for ``n_frames``: a "still, arm out" motion. With
+        ``drift``, as a person holds it: each joint goes on at a random velocity (SDs
+        :data:`STILL_DRIFT_SD`) that settles over :data:`STILL_SETTLE_S`, so by a few millimetres
+        to a few centimetres; ``drift=False`` holds the frame exactly (the CoMOTO authors' still
+        motions). ``seed`` (by default derived from the motion's name) makes it repeatable."""
+        frames = np.repeat(self.frames[-1:], n_frames, axis=0)
+        if drift:
+            rng = np.random.default_rng(zlib.crc32(self.name.encode()) if seed is None else seed)
+            velocity = rng.normal(size=(4, 3)) * np.array(STILL_DRIFT_SD)[:, None]
+            t = np.arange(n_frames)[:, None] / RATE_HZ
+            frames = frames + STILL_SETTLE_S * (1.0 - np.exp(-t / STILL_SETTLE_S)) * velocity.ravel()
+        return Motion(f"{self.name}-still", frames, "still")
 
     def offset(self, translation):
         """This motion translated by ``translation`` (3,), e.g. into a scenario's world frame."""
@@ -69,3 +88,21 @@ class Motion:
         tail = tail + (head[-1] - tail[0]) * (1.0 - s * s * (3.0 - 2.0 * s))
         frames = np.vstack([head, np.repeat(head[-1:], hold, axis=0), tail])
         return Motion(f"{self.name}+{other.name}", frames, self.kind)
+
+
+def observed_frames(observed, min_frames, needed, used=None):
+    """The frames of ``observed`` (an ``(n, 12)`` array or a :class:`Motion`), checked: numbers,
+    12 columns, at least ``min_frames`` rows (``needed`` says why, for the message), and finite
+    where they are used (the latest ``used`` rows; all by default)."""
+    frames = observed.frames if isinstance(observed, Motion) else observed
+    try:
+        frames = np.asarray(frames, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("observed: expected an array of numbers") from None
+    if frames.ndim != 2 or frames.shape[1] != 12:
+        raise InputError(f"observed: expected shape (n_frames, 12), got {frames.shape}")
+    if len(frames) < min_frames:
+        raise InputError(f"observed: {len(frames)} frames, fewer than {needed}")
+    if not np.all(np.isfinite(frames[-(used or len(frames)):])):
+        raise InputError(f"observed: {'the latest frames contain' if used else 'contains'} NaN or infinite values")
+    return frames

@@ -18,7 +18,7 @@ from tqdm import tqdm
 from ..errors import InputError
 from ..prediction import HumanPrediction
 from ._gmr import gmr
-from ._motion import RATE_HZ, Motion
+from ._motion import RATE_HZ, Motion, observed_frames
 from ._skeleton import Skeleton
 
 _PALM = slice(9, 12)
@@ -237,18 +237,7 @@ class ReachPredictor(BaseEstimator):
             raise NotFittedError("This ReachPredictor is not fitted yet: call fit(motions) first.")
 
     def _observed(self, observed):
-        frames = observed.frames if isinstance(observed, Motion) else observed
-        try:
-            frames = np.asarray(frames, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError("observed: expected an array of numbers") from None
-        if frames.ndim != 2 or frames.shape[1] != 12:
-            raise InputError(f"observed: expected shape (n_frames, 12), got {frames.shape}")
-        if len(frames) < self.n_observed:
-            raise InputError(f"observed: {len(frames)} frames, fewer than n_observed = {self.n_observed}")
-        if not np.all(np.isfinite(frames)):
-            raise InputError("observed: contains NaN or infinite values")
-        return frames
+        return observed_frames(observed, self.n_observed, f"n_observed = {self.n_observed}")
 
     def classify(self, observed):
         """The kind (``"reach"`` or ``"still"``, the majority of its members) of the palm class that

@@ -1,0 +1,200 @@
+"""A predictor from any moment of a motion: Gaussian mixture regression of the arm's next two
+seconds on its present state (pose and recent velocity), learnt from windows ending at every
+moment of the training motions, with its uncertainty calibrated on motions it did not see."""
+
+import numpy as np
+from scipy.stats import chi2
+from sklearn.base import BaseEstimator
+from sklearn.decomposition import PCA
+from sklearn.exceptions import NotFittedError
+from sklearn.mixture import GaussianMixture
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.utils import check_random_state
+
+from ..errors import InputError
+from ..prediction import HumanPrediction
+from ._gmr import gmr
+from ._motion import RATE_HZ, Motion, observed_frames
+from ._skeleton import Skeleton
+
+#: Frames between the future samples it learns (0.1 s); other times are interpolated.
+GRID_FRAMES = 10
+#: Velocity lags (frames): displacements over the last 0.1 s and 0.3 s describe the state.
+LAGS = (10, 30)
+#: Squared Mahalanobis radius of the 95 % ellipsoid in 3-D.
+_CHI2_95 = float(chi2.ppf(0.95, 3))
+#: Covariance floor (m^2) of every predicted joint.
+_MIN_VARIANCE = 1e-6
+
+
+def _state(frames):
+    """The state at the last of ``frames`` (n >= 31, 12): elbow, wrist and palm from the
+    shoulder, and every joint's displacement over each lag."""
+    x = frames[-1]
+    pose = (x.reshape(4, 3)[1:] - x[:3]).ravel()
+    return np.concatenate([pose, *(x - frames[-1 - lag] for lag in LAGS)])
+
+
+def _future(frames, end, n_steps):
+    """Displacements of the 12 columns from frame ``end - 1`` at the next ``n_steps`` grid times,
+    the motion held at its last frame past its end."""
+    index = np.minimum(end - 1 + GRID_FRAMES * np.arange(1, n_steps + 1), len(frames) - 1)
+    return (frames[index] - frames[end - 1]).ravel()
+
+
+class WindowPredictor(BaseEstimator):
+    """Predicts a right arm's motion, and the body's 11 joints, from the latest frames of an
+    ongoing motion: at rest, reaching, holding or starting again, with no time index from the
+    motion's start.
+
+    The state (pose relative to the shoulder and displacements over the last 0.1 and 0.3 s,
+    standardized and reduced by PCA) and the next ``max_horizon_s`` of displacements (on a 0.1 s
+    grid, reduced by PCA) are modelled jointly by a Gaussian mixture, fitted on windows ending
+    every ``window_step`` frames of the training motions; a prediction is the mixture's
+    conditional given the present state (exact mixture covariance), plus the PCA's residual
+    covariance. With ``calibrate``, a model fitted on the other motions predicts the
+    ``calibration_fraction`` held out, and each horizon step's covariances are scaled so that 95 %
+    ellipsoids hold 95 % of those held-out positions (pooled over the arm joints); the scales then
+    apply to the model fitted on every motion.
+
+    Parameters
+    ----------
+    n_components : int
+        Components of the mixture.
+    n_state_components, n_future_components : int
+        PCA dimensions of the state and of the future.
+    max_horizon_s : float
+        The horizon learnt (s); later samples hold its last.
+    window_step : int
+        Frames between the window ends taken from each training motion.
+    calibrate : bool
+    calibration_fraction : float
+        Share of the training motions held out to calibrate.
+    reg_covar : float
+        Passed to scikit-learn's ``GaussianMixture``.
+    skeleton : Skeleton, optional
+        Extends the arm to the 11 body joints (and places it in the world).
+    n_observed : int
+        Frames it is evaluated from by :func:`evaluate_predictor` (it needs only the last 31).
+    random_state : int, RandomState or None
+    """
+
+    def __init__(self, n_components=12, n_state_components=8, n_future_components=6, max_horizon_s=2.0, window_step=5, calibrate=True,
+                 calibration_fraction=0.25, reg_covar=1e-6, skeleton=None, n_observed=100, random_state=None):
+        self.n_components = n_components
+        self.n_state_components = n_state_components
+        self.n_future_components = n_future_components
+        self.max_horizon_s = max_horizon_s
+        self.window_step = window_step
+        self.calibrate = calibrate
+        self.calibration_fraction = calibration_fraction
+        self.reg_covar = reg_covar
+        self.skeleton = skeleton
+        self.n_observed = n_observed
+        self.random_state = random_state
+
+    @property
+    def min_frames(self):
+        """Frames a prediction needs: the longest velocity lag and the present one."""
+        return max(LAGS) + 1
+
+    @property
+    def _n_steps(self):
+        return int(round(self.max_horizon_s * RATE_HZ / GRID_FRAMES))
+
+    # -- fitting ---------------------------------------------------------------------------
+
+    def fit(self, motions, y=None):
+        """Learn from windows of ``motions`` (:class:`~comoto.human.Motion`, at least 4 when
+        calibrating); ``y`` is ignored."""
+        motions = list(motions)
+        if not motions or not all(isinstance(m, Motion) for m in motions):
+            raise InputError("motions: expected a non-empty sequence of comoto.human.Motion")
+        short = [m.name for m in motions if m.n_frames <= self.min_frames]
+        if short:
+            raise InputError(f"motions: {', '.join(short)} have at most {self.min_frames} frames, too few for a window")
+        if self._n_steps < 1:
+            raise InputError(f"max_horizon_s: expected at least {GRID_FRAMES / RATE_HZ:g} s, got {self.max_horizon_s!r}")
+        rng = check_random_state(self.random_state)
+        self._seed = int(rng.randint(2**31 - 1))
+        self.scales_ = np.ones(self._n_steps + 1)
+        if self.calibrate:
+            n_held = int(round(self.calibration_fraction * len(motions)))
+            if not 1 <= n_held < len(motions) - 1:
+                raise InputError(f"calibration_fraction: {self.calibration_fraction!r} of {len(motions)} motions leaves no held-out or no training set")
+            order = rng.permutation(len(motions))
+            held, rest = [motions[i] for i in order[:n_held]], [motions[i] for i in order[n_held:]]
+            self._fit_model(rest)
+            self.scales_ = self._calibration(held)
+        self._fit_model(motions)
+        self.n_features_in_ = 12
+        return self
+
+    def _windows(self, motions):
+        ends = [(m, e) for m in motions for e in range(self.min_frames, m.n_frames + 1, self.window_step)]
+        states = np.array([_state(m.frames[:e]) for m, e in ends])
+        futures = np.array([_future(m.frames, e, self._n_steps) for m, e in ends])
+        return states, futures
+
+    def _fit_model(self, motions):
+        states, futures = self._windows(motions)
+        self.state_pca_ = make_pipeline(StandardScaler(), PCA(self.n_state_components, random_state=self._seed)).fit(states)
+        self.future_pca_ = PCA(self.n_future_components, random_state=self._seed).fit(futures)
+        z_state = self.state_pca_.transform(states)
+        self.state_range_ = (z_state.min(axis=0), z_state.max(axis=0))
+        z = np.hstack([z_state, self.future_pca_.transform(futures)])
+        self.mixture_ = GaussianMixture(self.n_components, covariance_type="full", reg_covar=self.reg_covar, max_iter=500,
+                                        random_state=self._seed).fit(z)
+        residual = (futures - self.future_pca_.inverse_transform(self.future_pca_.transform(futures))).reshape(len(futures), -1, 4, 3)
+        self.residual_covariances_ = np.einsum("ntja,ntjb->tjab", residual, residual) / len(futures)
+
+    def _calibration(self, motions):
+        """Per horizon step, the factor that brings the 95 % coverage of the held-out windows'
+        arm joints to 95 % (the squared Mahalanobis distances' 95th percentile over chi2's)."""
+        states, futures = self._windows(motions)
+        mean, covariance = self._predict_grid(states)
+        d = futures.reshape(len(futures), -1, 4, 3) - mean[:, 1:]
+        m2 = np.einsum("ntja,ntjab,ntjb->ntj", d, np.linalg.inv(covariance[:, 1:]), d)
+        pooled = m2.transpose(1, 0, 2).reshape(self._n_steps, -1)  # (steps, windows x joints)
+        return np.concatenate([[1.0], np.quantile(pooled, 0.95, axis=1) / _CHI2_95])
+
+    # -- prediction ------------------------------------------------------------------------
+
+    def _predict_grid(self, states):
+        """Mean displacements ``(n, steps + 1, 4, 3)`` and covariances ``(n, steps + 1, 4, 3, 3)``
+        on the grid (step 0: now) for each state."""
+        m = self.mixture_
+        # A state beyond all those learnt is taken at the nearest edge of their range: a
+        # regression's linear term, extrapolated, would send the arm metres away.
+        z_state = np.clip(self.state_pca_.transform(states), *self.state_range_)
+        z_mean, z_cov = gmr(m.weights_, m.means_, m.covariances_, z_state, cov_mode="mixture")
+        basis = self.future_pca_.components_.reshape(-1, self._n_steps, 4, 3)  # (components, steps, joint, axis)
+        mean = self.future_pca_.inverse_transform(z_mean).reshape(len(states), self._n_steps, 4, 3)
+        covariance = np.einsum("ptja,npq,qtjb->ntjab", basis, z_cov, basis) + self.residual_covariances_
+        n = len(states)
+        mean = np.concatenate([np.zeros((n, 1, 4, 3)), mean], axis=1)
+        covariance = np.concatenate([np.zeros((n, 1, 4, 3, 3)), covariance], axis=1) * self.scales_[None, :, None, None, None]
+        return mean, covariance + _MIN_VARIANCE * np.eye(3)
+
+    def predict(self, observed, horizon=20, dt=0.1):
+        """The body's motion over ``horizon`` samples ``dt`` seconds apart from the last of the
+        ``observed`` frames (``(n, 12)`` with ``n >= 31``, or a Motion), as a
+        :class:`comoto.HumanPrediction` of the 11 joints."""
+        if not hasattr(self, "mixture_"):
+            raise NotFittedError("This WindowPredictor is not fitted yet: call fit(motions) first.")
+        frames = observed_frames(observed, self.min_frames, f"the {self.min_frames} (0.3 s) a window needs", used=self.min_frames)
+        if not isinstance(horizon, (int, np.integer)) or horizon < 1:
+            raise InputError(f"horizon: expected a positive integer, got {horizon!r}")
+        if not (isinstance(dt, (int, float, np.integer, np.floating)) and np.isfinite(dt) and dt > 0):
+            raise InputError(f"dt: expected a positive number of seconds, got {dt!r}")
+        mean, covariance = self._predict_grid(_state(frames)[None])
+        # Linear in time between grid samples, the last held past the horizon learnt.
+        position = np.minimum(np.arange(horizon) * dt * RATE_HZ / GRID_FRAMES, self._n_steps)
+        below = np.minimum(np.floor(position).astype(int), self._n_steps - 1)
+        w = (position - below)[:, None, None]
+        mean = (1 - w) * mean[0, below] + w * mean[0, below + 1]
+        covariance = (1 - w[..., None]) * covariance[0, below] + w[..., None] * covariance[0, below + 1]
+        skeleton = self.skeleton or Skeleton()
+        arm = mean + frames[-1].reshape(1, 4, 3)
+        return HumanPrediction(np.arange(horizon) * dt, skeleton.extend_means(arm), skeleton.extend_covariances(covariance))
