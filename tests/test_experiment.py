@@ -111,14 +111,16 @@ def test_legible_ignores_the_person_and_dist_vis_ignores_motion_after_the_observ
     a, b = reaching_person(), reaching_person()
     b = comoto.HumanPrediction(b.times, b.means + 0.3, b.covariances * 2)
     legible = [planner.plan(Q_START, Q_FAR, h, target_object=target, candidate_goals=goals, weights=baselines.LEGIBLE_WEIGHTS).trajectory.positions for h in (a, b)]
-    np.testing.assert_array_equal(*legible)
+    # Equal but for rounding: a thread's next solve of the same structure reuses its last Clarabel
+    # solver, whose equilibration comes from the data it was built on.
+    np.testing.assert_allclose(*legible, rtol=0, atol=1e-9)
     # Same first sample, different future: the frozen person is the same.
     later = a.means.copy()
     later[1:] += 0.4
     c = comoto.HumanPrediction(a.times, later, a.covariances)
     weights = baselines.DIST_VIS_WEIGHTS
     dist_vis = [planner.plan(Q_START, Q_FAR, baselines.frozen(h), target_object=target, candidate_goals=goals, weights=weights).trajectory.positions for h in (a, c)]
-    np.testing.assert_array_equal(*dist_vis)
+    np.testing.assert_allclose(*dist_vis, rtol=0, atol=1e-9)
 
 
 def test_evaluate_end_to_end(tmp_path, monkeypatch, capsys):
