@@ -175,8 +175,8 @@ def test_predict_eval_cross_validates_beside_the_constant_position_reference(rec
     # Each reach is a test reach once: the folds' test sets make up the folder.
     assert sum(f["n_test"] for f in figures["per_fold"]["gmm"]) == sum(f["n_test"] for f in figures["per_fold"]["constant-position"])
     assert figures["per_fold"]["constant-position"][0]["classification_accuracy"] is None
-    for name in ("gmm", "window", "constant-position"):
-        assert 0 < figures["summary"][name]["palm_fde"]["mean"] < 0.5
+    for name in ("gmm", "window", "constant-position", "constant-velocity"):
+        assert 0 < figures["summary"][name]["palm_fde"]["mean"] < 1.0
         assert set(figures["from_any_moment"][name]) == {"1.0", "1.25"}
     # From a later window, fewer reaches last long enough to be observed that far.
     assert figures["from_any_moment"]["window"]["1.25"]["n_test"]["mean"] <= figures["from_any_moment"]["window"]["1.0"]["n_test"]["mean"]

@@ -72,7 +72,7 @@ def _folds(train_dir, test_dir, n_train, k, seed):
 
 
 #: The predictors ``predict-eval`` compares, in its columns' order.
-PREDICTOR_NAMES = {"gmm": "GMM library", "window": "window GMR", "constant-position": "constant position"}
+PREDICTOR_NAMES = {"gmm": "GMM library", "window": "window GMR", "constant-position": "constant position", "constant-velocity": "constant velocity"}
 
 
 def _summary(runs):
@@ -83,12 +83,12 @@ def _summary(runs):
 
 def _predict_eval(args):
     """Train the reach predictors and report their figures on unseen reaches, beside the
-    constant-position reference, over folds; from the first second, and with
+    constant-position and constant-velocity references, over folds; from the first second, and with
     ``--from-any-moment`` from later window ends too."""
     import json
     import time
 
-    from .human import ConstantPosition, ReachPredictor, WindowPredictor, evaluate_predictor
+    from .human import ConstantPosition, ConstantVelocity, ReachPredictor, WindowPredictor, evaluate_predictor
 
     folds = _folds(args.train, args.test, args.n_train, args.folds, args.seed)
     ends_s = np.arange(1.0, args.max_window_end + 1e-9, 0.25) if args.from_any_moment else []
@@ -98,7 +98,8 @@ def _predict_eval(args):
         fit_s = {}
         for name, make in (("gmm", lambda: ReachPredictor(mode=args.mode, random_state=args.seed, verbose=1).fit(train + [m.still() for m in train])),
                            ("window", lambda: WindowPredictor(random_state=args.seed).fit(train)),
-                           ("constant-position", lambda: ConstantPosition().fit(train))):
+                           ("constant-position", lambda: ConstantPosition().fit(train)),
+                           ("constant-velocity", lambda: ConstantVelocity().fit(train))):
             started = time.perf_counter()
             model = make()
             fit_s[name] = time.perf_counter() - started

@@ -107,6 +107,7 @@ def prediction_by_window_end(path, table, names):
             mean, sd = (np.array([by_end[e][metric][stat] for e in ends]) * 100 for stat in ("mean", "sd"))
             ax.errorbar(ends, mean, yerr=sd, marker="o", capsize=3, label=names[predictor])
     fde.set_ylabel("palm FDE, 1.9 s ahead (cm)")
+    fde.set_yscale("log")
     coverage.set_ylabel("true arm joints inside the 95 % ellipsoid (%)")
     coverage.axhspan(92, 97, color="green", alpha=0.1, label="92 to 97 %")
     coverage.set_ylim(top=101)
