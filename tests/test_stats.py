@@ -56,3 +56,22 @@ def test_a_lead_that_the_correction_removes_is_not_marked():
     values = {"comoto": base + 10.2 + rng.normal(0, 1, 5), "nominal": base + rng.normal(0, 1, 5), "legible": base + 10 + rng.normal(0, 1, 5)}
     result = stats.test(trials(values), "s", "dst")
     assert result["p"] < 0.05 and result["pairs"]["legible"]["p_holm"] > 0.05 and result["mark"] == ""
+
+
+def test_the_radar_leaves_out_axes_that_tell_nothing_and_does_not_draw_undefined_values():
+    from comoto.plots import radar_values
+
+    def stat(mean):
+        return {"mean": mean}
+
+    summary = {
+        "comoto": {"dst": stat(80.0), "vis": stat(100.0), "leg": stat(50.0), "nom": stat(2.0)},
+        "nominal": {"dst": stat(40.0), "vis": stat(100.0), "leg": stat(25.0), "nom": stat(float("nan"))},
+        "legible": {"dst": stat(20.0), "vis": stat(100.0), "leg": stat(50.0), "nom": stat(1.0)},
+    }
+    axes, values, tied, undefined = radar_values(summary)
+    assert [label for _, label, _ in axes] == ["Dst %", "Leg", "Nom (1 - Nom / largest)"] and tied == ["Vis %"]
+    np.testing.assert_allclose(values["comoto"], [1.0, 1.0, 0.0])  # Nom: it strays most
+    np.testing.assert_allclose(values["legible"], [0.25, 1.0, 0.5])
+    assert values["nominal"][:2] == [0.5, 0.5] and np.isnan(values["nominal"][2])
+    assert undefined == ["Nominal's Nom"]

@@ -6,7 +6,7 @@ import numpy as np
 
 from .report import APPROACH_NAMES
 
-RADAR_METRICS = (("dst", "Dst %", False), ("vis", "Vis %", False), ("leg", "Leg", False), ("nom", "Nom (inverted)", True))
+RADAR_METRICS = (("dst", "Dst %", False), ("vis", "Vis %", False), ("leg", "Leg", False), ("nom", "Nom (1 - Nom / largest)", True))
 
 
 def _pyplot():
@@ -18,31 +18,52 @@ def _pyplot():
     return plt
 
 
-def radar(path, scenario, summary):
-    """Each approach's mean on every metric, scaled to the best approach (Nom inverted: closest to
-    the nominal is best)."""
-    plt = _pyplot()
+def radar_values(summary):
+    """What :func:`radar` draws: the axes ``[(metric, label, inverted)]`` kept, each approach's
+    values on them (its mean over the largest, or for Nom, where less is better, one less that: 0
+    for the approach that strays most, 1 for none at all; NaN where undefined), the labels of the axes left out because every approach scores the same there, and
+    the undefined values, named."""
     approaches = [a for a in APPROACH_NAMES if a in summary]
-    angles = np.linspace(0, 2 * np.pi, len(RADAR_METRICS), endpoint=False)
+    table = {metric: np.array([summary[a][metric]["mean"] for a in approaches], dtype=float) for metric, _, _ in RADAR_METRICS}
+
+    def spread(values):
+        finite = values[np.isfinite(values)]
+        return np.ptp(finite) if finite.size else 0.0
+
+    tied = [label for metric, label, _ in RADAR_METRICS if spread(table[metric]) <= 1e-9]
+    axes = [(metric, label, inverted) for metric, label, inverted in RADAR_METRICS if label not in tied]
+    values, undefined = {}, []
+    for k, approach in enumerate(approaches):
+        values[approach] = []
+        for metric, label, inverted in axes:
+            means, mean = table[metric], table[metric][k]
+            largest = np.nanmax(means)
+            if not np.isfinite(mean):
+                undefined.append(f"{APPROACH_NAMES[approach]}'s {label.split()[0]}")
+            scaled = mean / largest if largest > 0 else 1.0
+            values[approach].append(np.nan if not np.isfinite(mean) else float(1.0 - scaled if inverted else scaled))
+    return axes, values, tied, undefined
+
+
+def radar(path, scenario, summary):
+    """Each approach's mean on every metric, scaled as :func:`radar_values` says; the caption states the scaling, the axes left out and the values not drawn."""
+    plt = _pyplot()
+    axes, values, tied, undefined = radar_values(summary)
+    angles = np.linspace(0, 2 * np.pi, len(axes), endpoint=False)
     fig, ax = plt.subplots(figsize=(5, 5), subplot_kw={"polar": True})
-    for approach in approaches:
-        values = []
-        for metric, _, inverted in RADAR_METRICS:
-            means = np.array([summary[a][metric]["mean"] for a in approaches], dtype=float)
-            mean = summary[approach][metric]["mean"]
-            finite = means[np.isfinite(means)]
-            if not np.isfinite(mean) or finite.size == 0:
-                values.append(0.0)
-            elif inverted:
-                values.append(float(finite.min() / mean) if mean > 0 else 1.0)
-            else:
-                values.append(float(mean / finite.max()) if finite.max() > 0 else 0.0)
-        ax.plot(np.append(angles, angles[0]), values + values[:1], label=APPROACH_NAMES[approach])
+    for approach, v in values.items():
+        ax.plot(np.append(angles, angles[0]), v + v[:1], marker="o", markersize=3, label=APPROACH_NAMES[approach])
     ax.set_xticks(angles)
-    ax.set_xticklabels([label for _, label, _ in RADAR_METRICS])
+    ax.set_xticklabels([label for _, label, _ in axes])
     ax.set_ylim(0, 1.05)
     ax.set_title(scenario)
     ax.legend(loc="lower left", bbox_to_anchor=(0.9, 0.9), fontsize=8)
+    notes = ["each axis: an approach's mean over the largest; Nom: 1 less that (0: strays most, 1: not at all)"]
+    if tied:
+        notes.append(f"left out, the same for every approach: {', '.join(tied)}")
+    if undefined:
+        notes.append(f"undefined, not drawn: {', '.join(undefined)}")
+    fig.text(0.5, 0.0, "\n".join(notes), ha="center", va="top", fontsize=7)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
 
