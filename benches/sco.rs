@@ -30,6 +30,7 @@ fn comoto(c: &mut Criterion) {
             target_object: Vector3::new(0.5, 0.2, 0.08),
             candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
             nominal: nominal.trajectory,
+            clearance: None,
         };
         let result = planner.plan(Q_START.to_vec(), Q_FAR.to_vec(), &scene, &Weights::default(), &[]).unwrap();
         println!(

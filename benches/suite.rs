@@ -63,6 +63,7 @@ fn suite(planner: &Planner, count: usize, seed: u64) -> Vec<Problem> {
             target_object: Vector3::new(0.5, 0.2, 0.08),
             candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
             nominal: nominal.trajectory,
+            clearance: None,
         };
         problems.push(Problem { start, goal, scene, offset });
     }
@@ -98,6 +99,7 @@ fn replans(robot: &Arc<Robot>, planner: &Planner, problems: &[Problem]) {
             target_object: p.scene.target_object,
             candidate_goals: p.scene.candidate_goals.clone(),
             nominal,
+            clearance: None,
         };
         let solve = |from: &[f64]| {
             let runs: Vec<_> = (0..3)

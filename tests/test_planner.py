@@ -310,3 +310,26 @@ def test_a_plan_file_with_a_field_of_the_wrong_type_names_it(tmp_path, old, new,
     bad.write_text(text.replace(old, new, 1))
     with pytest.raises(PlanFileError, match=re.escape(message)):
         load_and_plan(bad)
+
+
+def test_a_clearance_is_kept_from_the_predicted_person_at_every_interior_waypoint():
+    from comoto import metrics
+
+    robot = comoto.Robot.iiwa14()
+    planner = comoto.Planner(robot, weights=comoto.Weights(visibility=None))
+    start, goal = np.zeros(7), np.array([0.8, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
+    person = reaching_person(20)
+
+    def separations(result):
+        body, _ = metrics.body_points(robot, robot.cost_points(), result.trajectory.positions)
+        return metrics.separation(person.means, body)[1:-1]
+
+    free = planner.plan(start, goal, person)
+    kept = planner.plan(start, goal, person, clearance=0.15)
+    # The distance cost alone passes within 13 cm; the constraint keeps 15 cm, to within a few
+    # millimetres, in the capsule model, which the metric's spheres along the same segments can
+    # only exceed.
+    assert separations(free).min() < 0.14
+    assert separations(kept).min() >= 0.15 - 0.01 and kept.costs["clearance"] < 0.01
+    with pytest.raises(comoto.InputError, match="clearance: expected a non-negative distance"):
+        planner.plan(start, goal, person, clearance=-0.1)

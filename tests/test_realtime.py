@@ -98,6 +98,23 @@ def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the
     assert run.commands[-1].goal_time >= 1.9 + held - 1e-9
 
 
+def test_a_clearance_keeps_the_arm_further_from_a_person_in_its_path(robot, predictor):
+    nominal = comoto.Planner(robot).nominal(START, Q_FAR).trajectory
+    in_path = robot.fk(nominal(1.2), "tool0")[:3, 3]
+    times, frames = frames_of([in_path] * 700)  # the palm where the nominal's tool is at 1.2 s
+    person = np.array([comoto.human.Skeleton().extend_means(f.reshape(1, 4, 3))[0] for f in frames[100:]])
+    closest = {}
+    for clearance in (None, 0.15):
+        loop = loop_for(robot, predictor, clearance=clearance)
+        run = run_closed_loop(loop, START, times, frames, person=person, duration=4.0, execution="kinematic")
+        q = run.trajectory()(np.arange(len(person)) / 100)
+        separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
+        closest[clearance] = separations.min()
+        assert metrics.protective_breaks(robot, robot.cost_points(), q, person, separations)[0] == 0.0
+    # Measured: 9.8 cm with the distance cost alone, 16 cm with the constraint.
+    assert closest[0.15] > closest[None] + 0.03 and closest[0.15] > 0.15 - 0.02, closest
+
+
 def test_observe_and_step_from_two_threads(robot, predictor):
     loop = loop_for(robot, predictor)
     for k in range(100):

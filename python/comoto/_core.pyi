@@ -105,6 +105,7 @@ class Planner:
         obstacles: list[Obstacle],
         initial: NDArray[np.float64] | None = None,
         start_velocity: NDArray[np.float64] | None = None,
+        clearance: tuple[float, list[tuple[int, int, float]], float] | None = None,
     ) -> dict[str, Any]: ...
     def evaluate(
         self,

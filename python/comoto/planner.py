@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from . import _core, metrics
 from ._validation import as_float_array, as_rate_limits
 from .errors import InputError, InputTypeError
 from .prediction import HumanPrediction
@@ -217,7 +217,7 @@ class Planner:
         return human._core, nominal, tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
 
     def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, initial=None,
-             start_velocity=None):
+             start_velocity=None, clearance=None):
         """Adapt the nominal trajectory around a predicted person (CoMOTO).
 
         Parameters
@@ -240,6 +240,10 @@ class Planner:
         start_velocity : (dof,) array, optional
             The robot's joint velocities as the plan begins (within the velocity limits); at rest
             by default. The plan's motion starts with them.
+        clearance : float, optional
+            A distance (m) the plan must keep from the predicted person at every waypoint between
+            start and goal, in the separation metric's sphere model (its limbs and the robot's
+            body-point chain as capsules of its radii): a constraint, as obstacles are.
         """
         start, goal = self._q(start, "start"), self._q(goal, "goal")
         args = self._scene(human, nominal, target_object, candidate_goals, weights, start, goal, obstacles)
@@ -247,7 +251,12 @@ class Planner:
             initial = as_float_array(getattr(initial, "positions", initial), "initial", shape=(self.timesteps, self.robot.dof))
         if start_velocity is not None:
             start_velocity = as_float_array(start_velocity, "start_velocity", shape=(self.robot.dof,))
-        return self._result(self._core.plan(start, goal, *args, initial, start_velocity))
+        if clearance is not None:
+            if isinstance(clearance, bool) or not isinstance(clearance, (int, float, np.integer, np.floating)) or not (np.isfinite(clearance) and clearance >= 0):
+                raise InputError(f"clearance: expected a non-negative distance in metres, got {clearance!r}")
+            limbs = [(a, b, r) for (a, b), r in zip(metrics.HUMAN_SEGMENTS, metrics.HUMAN_RADII)]
+            clearance = (float(clearance), limbs, metrics.ROBOT_RADIUS)
+        return self._result(self._core.plan(start, goal, *args, initial, start_velocity, clearance))
 
     def evaluate(self, trajectory, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, goal=None):
         """The unweighted value of every term of ``weights`` on ``trajectory`` (its first waypoint

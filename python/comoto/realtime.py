@@ -104,11 +104,15 @@ class RecedingHorizon:
         ``tracker_origin``.
     min_horizon : float
         Below this many seconds to the goal the loop stops replanning and finishes its command.
+    clearance : float, optional
+        A distance (m, in the sphere model) every plan keeps from the predicted person at its
+        waypoints, as a constraint (:meth:`Planner.plan`'s ``clearance``); by default the
+        distance cost alone keeps the arm away, and the protective check stops it.
     """
 
     def __init__(self, planner, predictor, goal, target_object=None, candidate_goals=(), obstacles=(), period=0.05, horizon=None,
                  protective_distance=0.05, deadline_fraction=0.5, tracker_origin=(0.0, 0.0, 0.0),
-                 skeleton=None, min_horizon=0.15):
+                 skeleton=None, min_horizon=0.15, clearance=None):
         if not isinstance(planner, Planner):
             raise InputError(f"planner: expected comoto.Planner, got {type(planner).__name__}")
         for name, value in (("period", period), ("min_horizon", min_horizon)):
@@ -129,6 +133,7 @@ class RecedingHorizon:
         self.protective_distance = float(protective_distance)
         self.deadline = deadline_fraction * self.period
         self.min_horizon = float(min_horizon)
+        self.clearance = clearance
         self.tracker_origin = as_float_array(tracker_origin, "tracker_origin", shape=(3,))
         self.skeleton = Skeleton(offsets=(skeleton or Skeleton()).offsets, world_offset=tuple(self.tracker_origin))
         # A copy that predicts in the base frame, so that the caller's predictor is left as it was.
@@ -276,7 +281,8 @@ class RecedingHorizon:
         initial = (state.command.trajectory if state.command is not None else state.nominal)(times)
         initial[0], initial[-1] = q, self.goal
         result = planner.plan(q, self.goal, forecast(times), nominal=nominal, target_object=self.target_object, candidate_goals=self.candidate_goals,
-                              obstacles=self.obstacles, initial=initial, start_velocity=qd, weights=self.planner.weights.retimed(dt / self.planner.dt))
+                              obstacles=self.obstacles, initial=initial, start_velocity=qd, weights=self.planner.weights.retimed(dt / self.planner.dt),
+                              clearance=self.clearance)
         trajectory = _shifted(result.trajectory, t)
         if result.status in USABLE and result.status != "Converged":
             try:  # the core's final limit check covers converged plans only

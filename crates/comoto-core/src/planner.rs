@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use crate::costs::{Collision, Distance, JointVelocity, Legibility, LegibilityMode, Nominal, PathLength, Smoothness, Visibility, VisibilityScale};
+use crate::costs::{Clearance, Collision, Distance, JointVelocity, Legibility, LegibilityMode, Limb, Nominal, PathLength, Smoothness, Visibility, VisibilityScale};
 use crate::geometry::Obstacle;
 use crate::human::HumanPrediction;
 use crate::problem::{Limits, Problem};
@@ -108,6 +108,20 @@ pub struct Scene {
     pub candidate_goals: Vec<Vector3<f64>>,
     /// The nominal joint trajectory (`n_timesteps x dof`).
     pub nominal: Vec<f64>,
+    /// A distance the plan must keep from the predicted person, if any.
+    pub clearance: Option<Protective>,
+}
+
+/// A protective distance from the predicted person, a constraint of the plan (see [`Clearance`]):
+/// the person's limbs and the robot's body-point chain as capsules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Protective {
+    /// The distance kept between the capsules (m).
+    pub distance: f64,
+    /// The person's limbs.
+    pub limbs: Vec<Limb>,
+    /// Radius of the robot's capsules (m).
+    pub robot_radius: f64,
 }
 
 /// Plans for one robot with fixed settings.
@@ -216,6 +230,16 @@ impl Planner {
         add(weights.smoothness, Box::new(smoothness))?;
         add(weights.path_length, Box::new(PathLength))?;
         add(weights.joint_velocity, Box::new(JointVelocity))?;
+        if let Some(protective) = &scene.clearance {
+            let lengths = [protective.distance, protective.robot_radius].into_iter().chain(protective.limbs.iter().map(|l| l.radius));
+            if lengths.into_iter().any(|v| !(v.is_finite() && v >= 0.0)) {
+                return Err(Error::argument("clearance", "the distance and the radii must be finite and non-negative"));
+            }
+            if let Some(limb) = protective.limbs.iter().find(|l| l.from.max(l.to) >= human.n_joints()) {
+                return Err(Error::argument("clearance", format!("limb ({}, {}) names a joint the prediction does not have", limb.from, limb.to)));
+            }
+            problem.add_constraint(Box::new(Clearance::new(human, protective.limbs.clone(), protective.robot_radius, protective.distance)));
+        }
         self.add_obstacles(&mut problem, obstacles)?;
         Ok(problem)
     }

@@ -6,7 +6,7 @@ mod common;
 use std::sync::Arc;
 
 use common::{Rng, assert_close};
-use comoto_core::costs::{Collision, ConvexModel, Cost, Distance, JointVelocity, Legibility, LegibilityMode, Nominal, PathLength, Smoothness, Visibility, VisibilityScale};
+use comoto_core::costs::{Clearance, Collision, ConvexModel, Cost, Distance, JointVelocity, Legibility, LegibilityMode, Limb, Nominal, PathLength, Smoothness, Visibility, VisibilityScale};
 use comoto_core::human::SKELETON_JOINTS;
 use comoto_core::{HumanPrediction, Limits, Obstacle, Problem, Robot, Shape};
 use nalgebra::{Isometry3, Matrix3, Vector3};
@@ -74,9 +74,13 @@ fn every_cost_model_matches_its_value_and_finite_differences() {
             Box::new(JointVelocity),
             Box::new(PathLength),
             Box::new(Collision::new(robot.clone(), vec![box_], 0.05, 2)),
+            // Wide enough that most pairs are inside the margin, so that the hinges are active.
+            Box::new(Clearance::new(Arc::new(human.clone()), vec![Limb { from: 0, to: 1, radius: 0.1 }, Limb { from: 4, to: 5, radius: 0.2 }], 0.15, 0.3)),
         ];
         for cost in &costs {
             check(cost.as_ref(), &problem, &x);
         }
+        let clearance = costs.last().unwrap();
+        assert!(clearance.value(&problem.state(&x).unwrap()) > 0.0, "the clearance hinges are active");
     }
 }

@@ -23,6 +23,7 @@ fn comoto_reaches_the_goal_within_limits_and_keeps_away_from_the_person() {
         target_object: Vector3::new(0.5, 0.2, 0.08),
         candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
         nominal: nominal.trajectory.clone(),
+        clearance: None,
     };
     let result = planner.plan(Q_START.to_vec(), Q_FAR.to_vec(), &scene, &Weights::default(), &[]).unwrap();
     assert!(result.status.is_success(), "{:?}", result.status);

@@ -3,8 +3,9 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use comoto_core::costs::{LegibilityMode, VisibilityScale};
+use comoto_core::costs::{LegibilityMode, Limb, VisibilityScale};
 use comoto_core::human::HumanPrediction;
+use comoto_core::planner::Protective;
 use comoto_core::{Error, Limits, Obstacle, Planner, PlannerSettings, Scene, ScoResult, ScoSettings, Weights};
 use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::Array2;
@@ -83,6 +84,9 @@ fn result_dict<'py>(py: Python<'py>, result: ScoResult, dof: usize) -> PyResult<
     Ok(d)
 }
 
+/// A protective distance as Python gives it: `(distance, [(joint, joint, radius)], robot radius)`.
+type ClearanceArgs = (f64, Vec<(usize, usize, f64)>, f64);
+
 /// Plans for one robot (built by `comoto.Planner`).
 #[pyclass(frozen, name = "Planner", module = "comoto._core")]
 pub struct PyPlanner {
@@ -111,6 +115,7 @@ impl SceneArgs {
             target_object: Vector3::from(target_object),
             candidate_goals: points3(candidate_goals, "candidate_goals")?,
             nominal: nominal.as_array().iter().copied().collect(),
+            clearance: None,
         };
         Ok(Self { scene, weights: weights(&weights_)?, obstacles: obstacles(obstacles_) })
     }
@@ -179,7 +184,7 @@ impl PyPlanner {
     }
 
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (start, goal, human, nominal, target_object, candidate_goals, weights, obstacles, initial=None, start_velocity=None))]
+    #[pyo3(signature = (start, goal, human, nominal, target_object, candidate_goals, weights, obstacles, initial=None, start_velocity=None, clearance=None))]
     fn plan<'py>(
         &self,
         py: Python<'py>,
@@ -193,8 +198,14 @@ impl PyPlanner {
         obstacles: Vec<PyRef<'py, PyObstacle>>,
         initial: Option<PyReadonlyArray2<'py, f64>>,
         start_velocity: Option<PyReadonlyArray1<'py, f64>>,
+        clearance: Option<ClearanceArgs>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
+        let mut args = SceneArgs::new(human, nominal, target_object, candidate_goals, weights, obstacles)?;
+        args.scene.clearance = clearance.map(|(distance, limbs, robot_radius)| Protective {
+            distance,
+            limbs: limbs.into_iter().map(|(from, to, radius)| Limb { from, to, radius }).collect(),
+            robot_radius,
+        });
         let (start, goal) = (vector(start), vector(goal));
         let initial: Vec<f64> = initial.map_or_else(|| args.scene.nominal.clone(), |a| a.as_array().iter().copied().collect());
         let start_velocity = start_velocity.map(vector);

@@ -5,6 +5,7 @@
 //! second-order cones), with analytic derivatives. The optimizer sees them only through [`Cost`].
 //! Units: metres, radians; waypoint `t` runs over `0..n_timesteps`.
 
+mod clearance;
 mod collision;
 mod distance;
 mod legibility;
@@ -14,6 +15,7 @@ mod path_length;
 mod smoothness;
 mod visibility;
 
+pub use clearance::{Clearance, Limb};
 pub use collision::Collision;
 pub use distance::Distance;
 pub use legibility::{Legibility, LegibilityMode};

@@ -19,3 +19,7 @@ pub(crate) fn to_point(v: Vector) -> Point3<f64> {
 pub(crate) fn to_vector(v: Vector) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
+
+pub(crate) fn to_glam_vector(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}

@@ -5,7 +5,7 @@
 //! nalgebra poses to parry's glam types, so that the rest of the core sees nalgebra only.
 
 mod distance;
-mod glam;
+pub(crate) mod glam;
 mod hull;
 mod shape;
 
