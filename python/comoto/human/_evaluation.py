@@ -18,9 +18,10 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1, window_end=None):
 
     ``palm_ade``, ``palm_fde``, ``elbow_ade``, ``elbow_fde`` (m): mean and final displacement of the
     predicted mean; ``coverage_95``: fraction of true arm-joint positions inside the predicted 95 %
-    ellipsoid (``palm_coverage_95``, ``elbow_coverage_95``: of those joints alone); ``classification_accuracy``: each motion classified as a reach and its still version
-    (final pose held) as still, for predictors that classify, from the default window (``None``
-    otherwise); ``n_test``;
+    ellipsoid (``palm_coverage_95``, ``elbow_coverage_95``: of those joints alone);
+    ``classification_accuracy``: each motion classified as a reach and its still version (its
+    final pose held, drifting as people do) as still, for predictors that classify, from the
+    default window (``None`` otherwise); ``n_test``;
     ``scored_samples``, which samples these count.
 
     Only samples strictly after the last observed frame count: the first predicted sample is that

@@ -67,7 +67,8 @@ def _reach(rng, index):
 
 def synthetic(n, kind="reach", seed=0):
     """``n`` generated motions: reaches, or ``kind="still"``: the final pose of a reach held for
-    250 frames. The same ``seed`` gives the same motions."""
+    250 frames, drifting as a person holding it does (:meth:`Motion.still`). The same ``seed``
+    gives the same motions."""
     if kind not in ("reach", "still"):
         raise ValueError(f"kind: expected 'reach' or 'still', got {kind!r}")
     if not isinstance(n, (int, np.integer)) or n < 0:
