@@ -12,10 +12,9 @@ import numpy as np
 from sklearn.model_selection import KFold
 
 from comoto.human import ReachPredictor, evaluate_predictor, load_recorded
-from comoto.human._predictor import _LOG_DBL_MIN
 
-#: Candidates: fewer classes, the authors' threshold, nearly a class per motion.
-THRESHOLDS = (-20.0, _LOG_DBL_MIN + 700, 0.0)
+#: Candidates: fewer classes, the authors' threshold (the default), nearly a class per motion.
+THRESHOLDS = (-20.0, ReachPredictor().palm_threshold, 0.0)
 
 
 def fit(reaches, threshold, seed):

@@ -88,7 +88,7 @@ def _predict_eval(args):
     import json
     import time
 
-    from .human import ConstantPosition, ConstantVelocity, ReachPredictor, WindowPredictor, evaluate_predictor
+    from .human import RATE_HZ, ConstantPosition, ConstantVelocity, ReachPredictor, WindowPredictor, evaluate_predictor
 
     folds = _folds(args.train, args.test, args.n_train, args.folds, args.seed)
     ends_s = np.arange(1.0, args.max_window_end + 1e-9, 0.25) if args.from_any_moment else []
@@ -105,7 +105,7 @@ def _predict_eval(args):
             fit_s[name] = time.perf_counter() - started
             figures[name].append({**evaluate_predictor(model, test), "fit_s": fit_s[name]})
             for e in ends_s:
-                by_end[name][float(e)].append(evaluate_predictor(model, test, window_end=int(round(e * 100))))
+                by_end[name][float(e)].append(evaluate_predictor(model, test, window_end=int(round(e * RATE_HZ))))
         print(f"fold {k}/{len(folds)}: trained on {len(train)} reaches (GMM library: {args.mode}, with their still versions, "
               f"{fit_s['gmm']:.1f} s; window GMR {fit_s['window']:.1f} s), tested on {len(test)}")
     summary = {name: _summary(runs) for name, runs in figures.items()}

@@ -21,8 +21,8 @@ def _pyplot():
 def radar_values(summary):
     """What :func:`radar` draws: the axes ``[(metric, label, inverted)]`` kept, each approach's
     values on them (its mean over the largest, or for Nom, where less is better, one less that: 0
-    for the approach that strays most, 1 for none at all; NaN where undefined), the labels of the axes left out because every approach scores the same there, and
-    the undefined values, named."""
+    for the approach that strays most, 1 for none at all; NaN where undefined), the labels of the
+    axes left out because every approach scores the same there, and the undefined values, named."""
     approaches = [a for a in APPROACH_NAMES if a in summary]
     table = {metric: np.array([summary[a][metric]["mean"] for a in approaches], dtype=float) for metric, _, _ in RADAR_METRICS}
 
@@ -32,21 +32,22 @@ def radar_values(summary):
 
     tied = [label for metric, label, _ in RADAR_METRICS if spread(table[metric]) <= 1e-9]
     axes = [(metric, label, inverted) for metric, label, inverted in RADAR_METRICS if label not in tied]
+    largest = {metric: np.nanmax(table[metric]) for metric, _, _ in axes}
     values, undefined = {}, []
     for k, approach in enumerate(approaches):
         values[approach] = []
         for metric, label, inverted in axes:
-            means, mean = table[metric], table[metric][k]
-            largest = np.nanmax(means)
+            mean = table[metric][k]
             if not np.isfinite(mean):
                 undefined.append(f"{APPROACH_NAMES[approach]}'s {label.split()[0]}")
-            scaled = mean / largest if largest > 0 else 1.0
+            scaled = mean / largest[metric] if largest[metric] > 0 else 1.0
             values[approach].append(np.nan if not np.isfinite(mean) else float(1.0 - scaled if inverted else scaled))
     return axes, values, tied, undefined
 
 
 def radar(path, scenario, summary):
-    """Each approach's mean on every metric, scaled as :func:`radar_values` says; the caption states the scaling, the axes left out and the values not drawn."""
+    """Each approach's mean on every metric, scaled as :func:`radar_values` says; the caption
+    states the scaling, the axes left out and the values not drawn."""
     plt = _pyplot()
     axes, values, tied, undefined = radar_values(summary)
     angles = np.linspace(0, 2 * np.pi, len(axes), endpoint=False)

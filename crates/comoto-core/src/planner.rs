@@ -231,8 +231,8 @@ impl Planner {
         add(weights.path_length, Box::new(PathLength))?;
         add(weights.joint_velocity, Box::new(JointVelocity))?;
         if let Some(protective) = &scene.clearance {
-            let lengths = [protective.distance, protective.robot_radius].into_iter().chain(protective.limbs.iter().map(|l| l.radius));
-            if lengths.into_iter().any(|v| !(v.is_finite() && v >= 0.0)) {
+            let mut lengths = [protective.distance, protective.robot_radius].into_iter().chain(protective.limbs.iter().map(|l| l.radius));
+            if lengths.any(|v| !(v.is_finite() && v >= 0.0)) {
                 return Err(Error::argument("clearance", "the distance and the radii must be finite and non-negative"));
             }
             if let Some(limb) = protective.limbs.iter().find(|l| l.from.max(l.to) >= human.n_joints()) {

@@ -20,6 +20,9 @@ STILL_FRAMES = 250
 #: SDs of a 3-D Gaussian); their frame-to-frame jitter (below 0.1 mm) is far under the drift.
 STILL_DRIFT_SD = (8.0e-3, 5.9e-3, 3.3e-3, 2.9e-3)
 STILL_SETTLE_S = 0.5
+#: Covariance floor (m^2) of every predicted arm joint: a guess is never certain to better than a
+#: millimetre.
+MIN_VARIANCE = 1e-6
 
 
 @dataclass(frozen=True)

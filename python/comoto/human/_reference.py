@@ -7,11 +7,8 @@ from sklearn.exceptions import NotFittedError
 
 from ..errors import InputError
 from ..prediction import HumanPrediction
-from ._motion import RATE_HZ, Motion
+from ._motion import MIN_VARIANCE, RATE_HZ, Motion
 from ._skeleton import Skeleton
-
-#: Covariances floor (m^2): a guess is never certain to better than a millimetre.
-_MIN_VARIANCE = 1e-6
 
 
 class _Extrapolation(BaseEstimator):
@@ -50,7 +47,7 @@ class _Extrapolation(BaseEstimator):
                 counts[:len(future)] += 1
         reached = counts > 0
         moments = moments[reached] / counts[reached, None, None, None]
-        self.covariances_ = moments + _MIN_VARIANCE * np.eye(3)
+        self.covariances_ = moments + MIN_VARIANCE * np.eye(3)
         self.n_features_in_ = 12
         return self
 

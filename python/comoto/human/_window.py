@@ -3,7 +3,6 @@ seconds on its present state (pose and recent velocity), learnt from windows end
 moment of the training motions, with its uncertainty calibrated on motions it did not see."""
 
 import numpy as np
-from scipy.stats import chi2
 from sklearn.base import BaseEstimator
 from sklearn.decomposition import PCA
 from sklearn.exceptions import NotFittedError
@@ -14,18 +13,15 @@ from sklearn.utils import check_random_state
 
 from ..errors import InputError
 from ..prediction import HumanPrediction
+from ._evaluation import CHI2_95
 from ._gmr import gmr
-from ._motion import RATE_HZ, Motion, observed_frames
+from ._motion import MIN_VARIANCE, RATE_HZ, Motion, observed_frames
 from ._skeleton import Skeleton
 
 #: Frames between the future samples it learns (0.1 s); other times are interpolated.
 GRID_FRAMES = 10
 #: Velocity lags (frames): displacements over the last 0.1 s and 0.3 s describe the state.
 LAGS = (10, 30)
-#: Squared Mahalanobis radius of the 95 % ellipsoid in 3-D.
-_CHI2_95 = float(chi2.ppf(0.95, 3))
-#: Covariance floor (m^2) of every predicted joint.
-_MIN_VARIANCE = 1e-6
 
 
 def _state(frames):
@@ -157,7 +153,7 @@ class WindowPredictor(BaseEstimator):
         d = futures.reshape(len(futures), -1, 4, 3) - mean[:, 1:]
         m2 = np.einsum("ntja,ntjab,ntjb->ntj", d, np.linalg.inv(covariance[:, 1:]), d)
         pooled = m2.transpose(1, 0, 2).reshape(self._n_steps, -1)  # (steps, windows x joints)
-        return np.concatenate([[1.0], np.quantile(pooled, 0.95, axis=1) / _CHI2_95])
+        return np.concatenate([[1.0], np.quantile(pooled, 0.95, axis=1) / CHI2_95])
 
     # -- prediction ------------------------------------------------------------------------
 
@@ -175,7 +171,7 @@ class WindowPredictor(BaseEstimator):
         n = len(states)
         mean = np.concatenate([np.zeros((n, 1, 4, 3)), mean], axis=1)
         covariance = np.concatenate([np.zeros((n, 1, 4, 3, 3)), covariance], axis=1) * self.scales_[None, :, None, None, None]
-        return mean, covariance + _MIN_VARIANCE * np.eye(3)
+        return mean, covariance + MIN_VARIANCE * np.eye(3)
 
     def predict(self, observed, horizon=20, dt=0.1):
         """The body's motion over ``horizon`` samples ``dt`` seconds apart from the last of the
