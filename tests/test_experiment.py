@@ -253,6 +253,7 @@ def test_evaluate_closed_loop_end_to_end(tmp_path, monkeypatch):
     out = tmp_path / "loop"
     assert main(["evaluate", "--scenario", str(scenario), "--out", str(out), "--closed-loop", "--execute", "kinematic"]) == 0
     results = json.loads((out / "results.json").read_text())
+    assert results["config"]["closed_loop"] and results["config"]["clearance"] is None
     approaches = results["trials"][0]["approaches"]
     assert set(approaches) == set(comoto.scenarios.APPROACHES) | set(comoto.scenarios.CLOSED_LOOP_APPROACHES)
     loop = approaches["comoto-closed-loop"]
@@ -297,3 +298,9 @@ def test_demo_loads_another_arm_with_its_packages_and_names_the_flags(reference_
     with pytest.raises(SystemExit):
         main(["evaluate", "--jobs", "0"])
     assert "--jobs: expected an integer of at least 1, got 0" in capsys.readouterr().err
+
+
+def test_a_clearance_needs_the_closed_loop(tmp_path, capsys):
+    assert main(["evaluate", "--clearance", "0.07", "--out", str(tmp_path / "out")]) == 2
+    assert "--clearance: a non-negative distance in metres, with --closed-loop; got 0.07 without --closed-loop" in capsys.readouterr().err
+    assert main(["evaluate", "--closed-loop", "--clearance", "-1", "--out", str(tmp_path / "out")]) == 2

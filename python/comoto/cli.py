@@ -150,6 +150,9 @@ def _evaluate(args):
             raise ScenarioError(f"unknown scenario '{name}' (known: {', '.join(known)}; or give a .toml file)")
         return Scenario.load(SCENARIO_DIR / f"{name}.toml")
 
+    if args.clearance is not None and not (args.closed_loop and np.isfinite(args.clearance) and args.clearance >= 0):
+        raise InputError(f"--clearance: a non-negative distance in metres, with --closed-loop; got {args.clearance}"
+                         + ("" if args.closed_loop else " without --closed-loop"))
     scenarios = [scenario(s) for s in args.scenario] if args.scenario else paper_scenarios() + (changing_scenarios() if args.closed_loop else [])
     if args.limits:
         scenarios = [s.with_limits(args.limits) for s in scenarios]
@@ -168,7 +171,8 @@ def _evaluate(args):
     skipped = f", {len(source.skipped)} unusable file(s) skipped" if source.skipped else ""
     print(f"people: {source.kind} ({source.location}{skipped}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
           "fitting the motion predictor...")
-    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute, closed_loop=args.closed_loop)
+    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute, closed_loop=args.closed_loop,
+                                clearance=args.clearance)
     results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
     summary = stats.summarize(results["trials"])
     results["scenarios"] = summary
@@ -281,6 +285,8 @@ def main(argv=None):
     run.add_argument("--closed-loop", action="store_true",
                      help="also run receding-horizon CoMOTO at 20 Hz with the GMM, constant-position and current-frame predictors "
                           "(and, by default, the scenarios where the person changes what they do)")
+    run.add_argument("--clearance", type=float, metavar="METRES",
+                     help="with --closed-loop, every plan of the loops keeps the predicted person this far as a constraint (default: none)")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--jobs", type=_positive, default=1, help="trials run in parallel processes (default: 1)")
     run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")

@@ -93,12 +93,13 @@ class Plans:
 class Experiment:
     """Everything shared by the trials of one run."""
 
-    def __init__(self, source, profile="default", seed=0, execution="mujoco", closed_loop=False):
+    def __init__(self, source, profile="default", seed=0, execution="mujoco", closed_loop=False, clearance=None):
         if profile not in PROFILES:
             raise ValueError(f"profile: expected one of {', '.join(PROFILES)}, got {profile!r}")
         if execution not in EXECUTIONS:
             raise ValueError(f"execution: expected one of {', '.join(EXECUTIONS)}, got {execution!r}")
         self.source, self.profile, self.seed, self.execution, self.closed_loop = source, profile, seed, execution, closed_loop
+        self.clearance = clearance
         self.weights, legibility = PROFILES[profile]
         self.robot = Robot.iiwa14()
         self.points = self.robot.cost_points()
@@ -135,7 +136,7 @@ class Experiment:
     def config(self):
         return {"profile": self.profile, "seed": self.seed, "weights": self.weights.as_dict(), "data_source": self.source.location,
                 "timesteps": self.planner.timesteps, "dt": self.planner.dt, "n_observed": N_OBSERVED,
-                "closed_loop": self.closed_loop}
+                "closed_loop": self.closed_loop, "clearance": self.clearance}
 
     def execution_of(self, scenario):
         """How a scenario's motions run: in MuJoCo, unless the experiment keeps them ideal or the
@@ -204,7 +205,7 @@ class Experiment:
         100 Hz, metrics of the run)``."""
         loop = RecedingHorizon(self.planners(scenario.limits)["comoto"], self.loop_predictors[approach], plans.goal, target_object=plans.target,
                                candidate_goals=plans.candidate_goals, tracker_origin=plans.tracker_origin,
-                               protective_distance=metrics.PROTECTIVE_DISTANCE_M)
+                               protective_distance=metrics.PROTECTIVE_DISTANCE_M, clearance=self.clearance)
         frame_times = (np.arange(len(plans.frames)) - (N_OBSERVED - 1)) / metrics.HUMAN_HZ
         run = sim.run_closed_loop(loop, scenario.start, frame_times, plans.frames, person=plans.ground_truth, duration=RUN_S, execution=execution)
         times = np.arange(len(plans.ground_truth)) / metrics.HUMAN_HZ
