@@ -134,46 +134,69 @@ def _predict_eval(args):
     return 0
 
 
-def _evaluate(args):
-    """Run the paper's experiment and write its table and pictures."""
+def _scenario(name):
+    """A scenario by name (a shipped one) or TOML file."""
+    from pathlib import Path
+
+    from .scenarios import SCENARIO_DIR, Scenario, ScenarioError
+
+    if name.endswith(".toml") or Path(name).is_file():
+        return Scenario.load(name)
+    known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+    if name not in known:
+        raise ScenarioError(f"unknown scenario '{name}' (known: {', '.join(known)}; or give a .toml file)")
+    return Scenario.load(SCENARIO_DIR / f"{name}.toml")
+
+
+def _experiment(args, scenarios, keep=False, closed_loop=False, clearance=None):
+    """The people for ``scenarios``, the output folder ``--out`` (one that is not empty is an
+    error, unless ``--force`` empties it or ``keep``), and the experiment that runs the trials,
+    announced; nothing is written before the arguments and the data are checked."""
     import shutil
     from pathlib import Path
 
-    from . import experiment, metrics, plots, report, stats
-    from .scenarios import CLOSED_LOOP_APPROACHES, SCENARIO_DIR, Scenario, ScenarioError, changing_scenarios, paper_scenarios
+    from . import experiment
 
-    def scenario(name):
-        if name.endswith(".toml") or Path(name).is_file():
-            return Scenario.load(name)
-        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
-        if name not in known:
-            raise ScenarioError(f"unknown scenario '{name}' (known: {', '.join(known)}; or give a .toml file)")
-        return Scenario.load(SCENARIO_DIR / f"{name}.toml")
-
-    if args.clearance is not None and not (args.closed_loop and np.isfinite(args.clearance) and args.clearance >= 0):
-        raise InputError(f"--clearance: a non-negative distance in metres, with --closed-loop; got {args.clearance}"
-                         + ("" if args.closed_loop else " without --closed-loop"))
-    scenarios = [scenario(s) for s in args.scenario] if args.scenario else paper_scenarios() + (changing_scenarios() if args.closed_loop else [])
-    if args.limits:
-        scenarios = [s.with_limits(args.limits) for s in scenarios]
-    people = {n for s in scenarios for h in s.humans for n in h.trajectories}
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()) and not (keep or args.force):
+        raise InputError(f"output folder '{out}' exists and is not empty (pass --force to overwrite)")
+    everyone = args.humans == "all" or any(s.humans == "all" for s in scenarios)
+    people = {n for s in scenarios if s.humans != "all" for h in s.humans for n in h.trajectories}
     source = experiment.MotionSource.choose(args.data, seed=args.seed, test=people | set(experiment.TEST_TRAJECTORIES))
     for problem in source.skipped:
         print(f"skipped {problem.path.name}: {problem.reason}", file=sys.stderr)
-    out = Path(args.out)
-    if out.exists() and any(out.iterdir()):
-        if not args.force:
-            print(f"comoto: error: output folder '{out}' exists and is not empty (pass --force to overwrite)", file=sys.stderr)
-            return 2
+    if out.exists() and not keep:
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     limits = ", ".join(sorted({s.limits for s in scenarios}))
     skipped = f", {len(source.skipped)} unusable file(s) skipped" if source.skipped else ""
-    print(f"people: {source.kind} ({source.location}{skipped}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
+    folds = f"; every person, {args.folds}-fold" if everyone else ""
+    print(f"people: {source.kind} ({source.location}{skipped}{folds}); profile: {args.profile}; limits: {limits}; execution: {args.execute}; "
           "fitting the motion predictor...")
-    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute, closed_loop=args.closed_loop,
-                                clearance=args.clearance)
-    results, separations = experiment.run(run, scenarios, out, jobs=args.jobs)
+    run = experiment.Experiment(source, profile=args.profile, seed=args.seed, execution=args.execute, closed_loop=closed_loop, clearance=clearance,
+                                folds=args.folds if everyone else None)
+    if everyone:
+        scenarios = [run.everyone(s) if (args.humans == "all" or s.humans == "all") else s for s in scenarios]
+    return out, run, scenarios
+
+
+def _scenarios(args, closed_loop=False):
+    from .scenarios import changing_scenarios, paper_scenarios
+
+    scenarios = [_scenario(s) for s in args.scenario] if args.scenario else paper_scenarios() + (changing_scenarios() if closed_loop else [])
+    return [s.with_limits(args.limits) for s in scenarios] if args.limits else scenarios
+
+
+def _evaluate(args):
+    """Run the paper's experiment and write its table and pictures."""
+    from . import experiment, metrics, plots, report, stats
+    from .scenarios import CLOSED_LOOP_APPROACHES
+
+    if args.clearance is not None and not (args.closed_loop and np.isfinite(args.clearance) and args.clearance >= 0):
+        raise InputError(f"--clearance: a non-negative distance in metres, with --closed-loop; got {args.clearance}"
+                         + ("" if args.closed_loop else " without --closed-loop"))
+    out, run, scenarios = _experiment(args, _scenarios(args, args.closed_loop), closed_loop=args.closed_loop, clearance=args.clearance)
+    results, separations = experiment.run(run, scenarios, out, jobs=args.jobs, scheduler=args.scheduler)
     summary = stats.summarize(results["trials"])
     results["scenarios"] = summary
     results["stats"] = stats.statistics(results["trials"], [s.name for s in scenarios])
@@ -193,6 +216,52 @@ def _evaluate(args):
         print(f"\n{len(results['failures'])} trial(s) failed; see results.json")
     print(f"\nwrote {out}/: results.json, table.md, table.csv, trajectories/, radar_*.png, separation_*.png" + (", closed_loop_*.png, solve_times_*.png" if args.closed_loop else ""))
     return 0
+
+
+def _sweep(args):
+    """Vary each approach's main setting and draw the Pareto fronts."""
+    from . import plots, sweep
+
+    out, run, scenarios = _experiment(args, _scenarios(args), keep=args.resume)
+    grid = sweep.factors(args.points)
+    print(f"sweeping {len(scenarios)} scenario(s) x {sum(len(s.humans) for s in scenarios) // len(scenarios)} people on average "
+          f"x factors {', '.join(f'{f:.3g}' for f in grid)}" + (f" on {args.scheduler}" if args.scheduler else f" on {args.jobs} worker(s)"))
+    document = sweep.run(run, scenarios, out, n_points=args.points, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume)
+    fronts = sweep.fronts(document)
+    settings = document["config"]["swept"]
+    for scenario, approaches in fronts.items():
+        plots.pareto(out / f"pareto_{scenario}.png", scenario, approaches, settings)
+    table = sweep.markdown(document)
+    (out / "fronts.md").write_text(table)
+    print()
+    print(table)
+    if document["failures"]:
+        print(f"{len(document['failures'])} trial(s) failed; see sweep.json (run again with --resume to retry them)")
+    print(f"wrote {out}/: sweep.json, fronts.md, pareto_*.png")
+    return 0
+
+
+def _trial_arguments(parser, out):
+    """The arguments ``evaluate`` and ``sweep`` share: where people come from, the scenarios, how
+    trials run and where results go."""
+    parser.add_argument("--data", help="folder of recorded motions (default: the local cache if present, else synthetic people)")
+    parser.add_argument("--scenario", action="append", help="a scenario name or TOML file (repeatable; default: the paper's three)")
+    parser.add_argument("--profile", choices=["default", "paper"], default="default", help="weight profile (default: default)")
+    parser.add_argument("--limits", choices=["urdf", "paper"],
+                        help="the real arm's limits from an in-limit start, or the paper's +-2 pi without velocity limits from its start "
+                             "(default: each scenario's, the real arm's in the shipped ones)")
+    parser.add_argument("--execute", choices=["mujoco", "kinematic"], default="mujoco",
+                        help="run every motion in MuJoCo (default), or keep the ideal trajectories")
+    parser.add_argument("--humans", choices=["listed", "all"], default="listed",
+                        help="the scenarios' listed people (default), or every person of the data, each predicted by a predictor of "
+                             "--folds that did not train on them")
+    parser.add_argument("--folds", type=_positive, default=5, help="folds by trajectory for every person (default: 5)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=_positive, default=1,
+                        help="trials run in parallel on this many Dask workers of this machine (default: 1, in this process)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the trials on an existing Dask cluster instead")
+    parser.add_argument("--out", default=out, help=f"output folder (default: {out})")
+    parser.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
 
 
 def _plan(args):
@@ -274,24 +343,19 @@ def main(argv=None):
     demo.add_argument("--q", type=float, nargs="+", help="joint values (rad); zeros by default")
     demo.set_defaults(run=_demo)
     run = commands.add_parser("evaluate", help="run the paper's experiment: three scenarios, CoMOTO and four baselines, the table")
-    run.add_argument("--data", help="folder of recorded motions (default: the local cache if present, else synthetic people)")
-    run.add_argument("--scenario", action="append", help="a scenario name or TOML file (repeatable; default: the paper's three)")
-    run.add_argument("--profile", choices=["default", "paper"], default="default", help="weight profile (default: default)")
-    run.add_argument("--limits", choices=["urdf", "paper"],
-                     help="the real arm's limits from an in-limit start, or the paper's +-2 pi without velocity limits from its start "
-                          "(default: each scenario's, the real arm's in the shipped ones)")
-    run.add_argument("--execute", choices=["mujoco", "kinematic"], default="mujoco",
-                     help="run every motion in MuJoCo (default), or keep the ideal trajectories")
+    _trial_arguments(run, "comoto-results")
     run.add_argument("--closed-loop", action="store_true",
                      help="also run receding-horizon CoMOTO at 20 Hz with the GMM, constant-position and current-frame predictors "
                           "(and, by default, the scenarios where the person changes what they do)")
     run.add_argument("--clearance", type=float, metavar="METRES",
                      help="with --closed-loop, every plan of the loops keeps the predicted person this far as a constraint (default: none)")
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--jobs", type=_positive, default=1, help="trials run in parallel processes (default: 1)")
-    run.add_argument("--out", default="comoto-results", help="output folder (default: comoto-results)")
-    run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
     run.set_defaults(run=_evaluate)
+    sweep = commands.add_parser("sweep", help="vary each approach's main weight over a grid and draw its Pareto front of separation "
+                                               "against deviation from the nominal")
+    _trial_arguments(sweep, "comoto-sweep")
+    sweep.add_argument("--points", type=_positive, default=5, help="factors per approach, from 1/4 to 4 times its own setting (default: 5)")
+    sweep.add_argument("--resume", action="store_true", help="keep the trials an interrupted sweep in --out finished and run the rest")
+    sweep.set_defaults(run=_sweep)
     evaluate = commands.add_parser("predict-eval", help="train the motion predictor on recorded reaches and evaluate it on unseen ones")
     evaluate.add_argument("--train", required=True, help="folder of recorded motions to train on")
     evaluate.add_argument("--test", required=True, help="folder of recorded motions to test on (the same folder: cross-validation by trajectory)")

@@ -1,24 +1,26 @@
 """The paper's experiment: for every scenario and person, observe one second, predict, plan with
 CoMOTO and the four baselines, and measure each on the ground-truth motion (ALGORITHMS.md 8)."""
 
+import dataclasses
+import itertools
 import json
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from . import baselines, metrics, sim
+from . import _parallel, baselines, metrics, sim
 from .human import ConstantPosition, ReachPredictor, Skeleton, load_recorded, synthetic
 from .human._recorded import get_data_home
+from .errors import InputError
 from .planner import Planner, Weights
 from .prediction import HumanPrediction
 from .realtime import RecedingHorizon
 from .robot import Robot
 from .trajectory import Trajectory
-from .scenarios import CLOSED_LOOP_APPROACHES
+from .scenarios import CLOSED_LOOP_APPROACHES, HumanSpec, Placement
 
 #: Joint limits of the paper's runs: its start breaks the iiwa description's limits on a4 and a6.
 PAPER_LIMITS = (np.full(7, -2 * np.pi), np.full(7, 2 * np.pi))
@@ -30,6 +32,10 @@ EXECUTIONS = ("mujoco", "kinematic")
 N_OBSERVED = 100
 TEST_TRAJECTORIES = (120, 124, 144, 204, 240)
 
+#: The approaches ``comoto sweep`` varies: a trial's ``factor`` scales the setting of each that
+#: :meth:`Experiment.swept_settings` names.
+SWEPT = ("comoto", "dist-vis", "legible", "speed-adjusted")
+
 #: Weight profiles (ALGORITHMS.md 12): the authors' weights with the authors' legibility form, and
 #: comoto's default (Dragan's normalized legibility).
 PROFILES = {
@@ -38,15 +44,15 @@ PROFILES = {
 }
 
 
-@dataclass
+@dataclasses.dataclass
 class MotionSource:
     """Where people come from: recorded motions by trajectory number, or generated ones."""
 
     kind: str  # "recorded" or "synthetic"
     motions: dict  # trajectory number -> Motion
-    training: list = field(default_factory=list)
+    training: list = dataclasses.field(default_factory=list)
     location: str = ""
-    skipped: list = field(default_factory=list)
+    skipped: list = dataclasses.field(default_factory=list)
     """The recorded files that could not be used (:class:`comoto.human.Problem`: path and why)."""
 
     @classmethod
@@ -62,7 +68,9 @@ class MotionSource:
             training = [m for n, m in sorted(by_number.items()) if n not in test][:n_train]
             return cls("recorded", by_number, training, str(folder), skipped)
         generated = synthetic(n_train + len(test), seed=seed)
-        by_number = dict(zip(test, generated[n_train:]))
+        # The training motions are numbered too (from 1, past the test numbers), for folds.
+        numbers = list(itertools.islice((n for n in itertools.count(1) if n not in test), n_train))
+        by_number = dict(zip(numbers + list(test), generated))
         return cls("synthetic", by_number, generated[:n_train], f"synthetic generator, seed {seed}")
 
     def motion(self, number):
@@ -70,8 +78,17 @@ class MotionSource:
             raise KeyError(f"trajectory {number} is not in the {self.kind} data ({self.location})")
         return self.motions[number]
 
+    def folds(self, k, seed=0):
+        """Every motion in one of ``k`` folds by trajectory, shuffled by ``seed``: a list of
+        ``(trajectory numbers of the fold, the other folds' motions to train on)``."""
+        numbers = sorted(self.motions)
+        if not 2 <= k <= len(numbers):
+            raise InputError(f"folds: expected 2 to {len(numbers)} (the {self.kind} motions), got {k}")
+        groups = np.array_split(np.random.default_rng(seed).permutation(numbers), k)
+        return [(sorted(int(n) for n in group), [self.motions[n] for n in numbers if n not in set(group)]) for group in groups]
 
-@dataclass(frozen=True)
+
+@dataclasses.dataclass(frozen=True)
 class Plans:
     """What a trial plans from: the prediction, the ground truth it is measured on (100 Hz, base
     frame), the scene, and every approach's :class:`~comoto.PlanResult` (Speed-Adjusted's is the
@@ -91,9 +108,11 @@ class Plans:
 
 
 class Experiment:
-    """Everything shared by the trials of one run."""
+    """Everything shared by the trials of one run. With ``folds`` K, the motions are also split
+    into K folds by trajectory and predictors fitted on all but each, for scenarios of every
+    person (:meth:`everyone`)."""
 
-    def __init__(self, source, profile="default", seed=0, execution="mujoco", closed_loop=False, clearance=None):
+    def __init__(self, source, profile="default", seed=0, execution="mujoco", closed_loop=False, clearance=None, folds=None):
         if profile not in PROFILES:
             raise ValueError(f"profile: expected one of {', '.join(PROFILES)}, got {profile!r}")
         if execution not in EXECUTIONS:
@@ -105,11 +124,46 @@ class Experiment:
         self.points = self.robot.cost_points()
         self._legibility_mode = legibility
         self._planners = {}
-        training = source.training + [m.still() for m in source.training]
-        self.predictor = ReachPredictor(random_state=seed, verbose=1).fit(training).set_params(verbose=0)
-        if closed_loop:
-            self.loop_predictors = dict(zip(CLOSED_LOOP_APPROACHES, (self.predictor, ConstantPosition("residual").fit(source.training),
-                                                                     ConstantPosition("current").fit(source.training))))
+        self.folds = source.folds(folds, seed) if folds else []
+        # Keyed by fold; None: the predictors of the listed people, trained on the rest.
+        self.predictors = {k: self._predictors(training) for k, (_, training) in enumerate(self.folds)}
+        self.predictors[None] = self._predictors(source.training)
+
+    def _predictors(self, training):
+        """The one-shot predictor fitted on ``training`` (each reach also held still) and, with the
+        closed loop, each loop's: ``{"one-shot" or a closed-loop approach: predictor}``."""
+        one_shot = ReachPredictor(random_state=self.seed, verbose=1).fit(training + [m.still() for m in training]).set_params(verbose=0)
+        predictors = {"one-shot": one_shot}
+        if self.closed_loop:
+            predictors.update(zip(CLOSED_LOOP_APPROACHES, (one_shot, ConstantPosition("residual").fit(training),
+                                                           ConstantPosition("current").fit(training))))
+        return predictors
+
+    @property
+    def predictor(self):
+        """The one-shot predictor of the listed people."""
+        return self.predictors[None]["one-shot"]
+
+    def everyone(self, scenario):
+        """``scenario`` with every person of the data instead of its listed ones, in trajectory
+        order: each placed by the scenario's :class:`~comoto.scenarios.Placement` (by default the
+        one that fits its listed people) and predicted by the predictors of the fold that did not
+        train on them."""
+        if not self.folds:
+            raise InputError("every person needs folds: Experiment(folds=K)")
+        if scenario.humans != "all" and any(h.then is not None for h in scenario.humans):
+            raise InputError(f"scenario '{scenario.name}': its people are made of two motions each; it cannot take every person")
+        placement = scenario.placement or Placement.fitted(scenario.humans, [self.source.motion(h.trajectory) for h in scenario.humans])
+        people = sorted((n, k) for k, (numbers, _) in enumerate(self.folds) for n in numbers)
+        humans = tuple(HumanSpec(n, placement.world_offset(self.source.motion(n)), fold=k) for n, k in people)
+        return dataclasses.replace(scenario, humans=humans, placement=placement)
+
+    def __getstate__(self):
+        # What Dask sends its workers: the robot and its planners are rebuilt there.
+        return {k: v for k, v in vars(self).items() if k not in ("robot", "_planners")}
+
+    def __setstate__(self, state):
+        vars(self).update(state, robot=Robot.iiwa14(), _planners={})
 
     def approaches(self, scenario):
         """The approaches run on ``scenario``: its own, and the closed loops if asked for."""
@@ -129,6 +183,12 @@ class Experiment:
             }
         return self._planners[limits]
 
+    def swept_settings(self):
+        """What a sweep's factor scales, per approach, with the value at factor 1."""
+        return {"comoto": f"distance weight {self.weights.distance:g}", "dist-vis": f"distance weight {baselines.DIST_VIS_WEIGHTS.distance:g}",
+                "legible": f"path-length weight {baselines.LEGIBLE_WEIGHTS.path_length:g}",
+                "speed-adjusted": f"stop and slow distances {baselines.D_STOP:g}, {baselines.D_SLOW:g} m"}
+
     @property
     def planner(self):
         return self.planners("urdf")["comoto"]
@@ -136,18 +196,19 @@ class Experiment:
     def config(self):
         return {"profile": self.profile, "seed": self.seed, "weights": self.weights.as_dict(), "data_source": self.source.location,
                 "timesteps": self.planner.timesteps, "dt": self.planner.dt, "n_observed": N_OBSERVED,
-                "closed_loop": self.closed_loop, "clearance": self.clearance}
+                "closed_loop": self.closed_loop, "clearance": self.clearance, "folds": len(self.folds) or None}
 
     def execution_of(self, scenario):
         """How a scenario's motions run: in MuJoCo, unless the experiment keeps them ideal or the
         scenario plans with the paper's limits, which the real arm cannot follow."""
         return "kinematic" if scenario.limits == "paper" else self.execution
 
-    def run_motion(self, approach, trajectory, truth, execution):
+    def run_motion(self, approach, trajectory, truth, execution, factor=1.0):
         """Run one approach's motion for :data:`RUN_S` against the person ``truth`` (100 Hz):
         ``(motion, joint values at 100 Hz, metrics of the run)``. Speed-Adjusted follows its
-        trajectory at the pace its speed law sets from the separation, in the loop."""
-        speed = baselines.speed_fraction if approach == "speed-adjusted" else None
+        trajectory at the pace its speed law sets from the separation, in the loop, its distances
+        ``factor`` times Lasota's."""
+        speed = (lambda d: baselines.speed_fraction(d, factor)) if approach == "speed-adjusted" else None
         times = np.arange(len(truth)) / metrics.HUMAN_HZ
         limits = self.robot.velocity_limits
         if execution == "mujoco":
@@ -157,22 +218,23 @@ class Experiment:
             measured = {"peak_speed_ratio": float((np.abs(run.velocities) / limits).max()), "tracking_error_mm": 1e3 * float(run.tool_error.max()),
                         "contact_time": run.contact_time, "peak_penetration_mm": 1e3 * run.peak_penetration}
         else:
-            motion = baselines.speed_adjusted(self.robot, self.points, trajectory, truth, cap_s=RUN_S)[0] if speed else trajectory
+            motion = baselines.speed_adjusted(self.robot, self.points, trajectory, truth, cap_s=RUN_S, scale=factor)[0] if speed else trajectory
             q = motion(times)
             measured = {"peak_speed_ratio": float(motion.peak_ratio(limits).max()), "tracking_error_mm": 0.0,
                         "contact_time": float("nan"), "peak_penetration_mm": float("nan")}
         measured["goal_time"] = metrics.settling_time(times, q, trajectory.positions[-1])
         return motion, q, measured
 
-    def plan(self, scenario, spec):
+    def plan(self, scenario, spec, factor=1.0, approaches=None):
         """Observe the person ``spec`` of ``scenario`` for one second, predict the rest and plan
-        every approach: a :class:`Plans`."""
+        the ``approaches`` (by default the scenario's), each with the setting :meth:`swept_settings` names
+        ``factor`` times its own: a :class:`Plans`."""
         motion = spec.motion(*(self.source.motion(n) for n in spec.trajectories))
         if scenario.human_kind == "still":
             motion = motion.still()
         skeleton = Skeleton(world_offset=tuple(spec.world_offset))
         truth = scenario.to_base(skeleton.extend_means(motion.joints))
-        predicted = self.predictor.set_params(skeleton=skeleton).predict(motion.frames[:N_OBSERVED], self.planner.timesteps, self.planner.dt)
+        predicted = self.predictors[spec.fold]["one-shot"].set_params(skeleton=skeleton).predict(motion.frames[:N_OBSERVED], self.planner.timesteps, self.planner.dt)
         human = HumanPrediction(predicted.times, scenario.to_base(predicted.means), predicted.covariances)
         target = scenario.to_base(scenario.target_object)
         ee_goals = np.array([self.robot.fk(q, "tool0")[:3, 3] for q in scenario.goals.values()])
@@ -183,27 +245,29 @@ class Experiment:
         # Speed-Adjusted plans nothing beyond the nominal: its speed law runs while it moves.
         results = {"nominal": nominal, "speed-adjusted": nominal}
 
-        def plan(planner, h, w):
+        def plan(planner, h, w, swept):
+            w = dataclasses.replace(w, **{swept: getattr(w, swept) * factor})
             return planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
 
-        for name, run in (("comoto", lambda: plan(planners["comoto"], human, self.weights)),
-                          ("legible", lambda: plan(planners["comoto"], human, baselines.LEGIBLE_WEIGHTS)),
-                          ("dist-vis", lambda: plan(planners["dist-vis"], baselines.frozen(human), baselines.DIST_VIS_WEIGHTS))):
-            if name in scenario.approaches:
+        approaches = scenario.approaches if approaches is None else approaches
+        for name, run in (("comoto", lambda: plan(planners["comoto"], human, self.weights, "distance")),
+                          ("legible", lambda: plan(planners["comoto"], human, baselines.LEGIBLE_WEIGHTS, "path_length")),
+                          ("dist-vis", lambda: plan(planners["dist-vis"], baselines.frozen(human), baselines.DIST_VIS_WEIGHTS, "distance"))):
+            if name in approaches:
                 results[name] = run()
         n_run = int(round(RUN_S * metrics.HUMAN_HZ)) + 1
         ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=n_run)
         tracker_origin = scenario.to_base(np.asarray(spec.world_offset, dtype=float))
         frames = metrics.pad_human(motion.frames + np.tile(tracker_origin, 4), n=N_OBSERVED - 1 + n_run)
-        return Plans(human, ground_truth, target, ee_goals, goal, nominal, {a: results[a] for a in scenario.approaches if a in results}, frames,
+        return Plans(human, ground_truth, target, ee_goals, goal, nominal, {a: results[a] for a in approaches if a in results}, frames,
                      tracker_origin)
 
-    def run_closed_loop(self, approach, scenario, plans, execution):
+    def run_closed_loop(self, approach, scenario, spec, plans, execution):
         """Run receding-horizon CoMOTO with the approach's predictor for :data:`RUN_S` against the
         person of ``plans``, who plays back from the motion's start: the loop observes the first
         second before its first step, as the one-shot plans do. Returns ``(motion, joint values at
         100 Hz, metrics of the run)``."""
-        loop = RecedingHorizon(self.planners(scenario.limits)["comoto"], self.loop_predictors[approach], plans.goal, target_object=plans.target,
+        loop = RecedingHorizon(self.planners(scenario.limits)["comoto"], self.predictors[spec.fold][approach], plans.goal, target_object=plans.target,
                                candidate_goals=plans.candidate_goals, tracker_origin=plans.tracker_origin,
                                protective_distance=metrics.PROTECTIVE_DISTANCE_M, clearance=self.clearance)
         frame_times = (np.arange(len(plans.frames)) - (N_OBSERVED - 1)) / metrics.HUMAN_HZ
@@ -224,12 +288,14 @@ class Experiment:
         status = "Converged" if run.deadline_misses == 0 else f"DeadlineMissed({run.deadline_misses} steps)"
         return motion, q, measured, float(np.median([c.step_time for c in run.commands])), status
 
-    def trial(self, scenario, spec):
-        """Metrics of every approach of ``scenario`` against the person ``spec``, measured on what
-        was executed, the separation over time of each, and what a replay shows:
+    def trial(self, scenario, spec, factor=1.0, approaches=None):
+        """Metrics of the ``approaches`` (by default every one of ``scenario``) against the person
+        ``spec``, each with the setting :meth:`swept_settings` names ``factor`` times its own, measured on what was
+        executed, the separation over time of each, and what a replay shows:
         ``({approach: {metric: value}}, {approach: array}, recording)``; the recording holds each
         approach's executed motion at 100 Hz and the scene (:meth:`recording`)."""
-        plans = self.plan(scenario, spec)
+        approaches = self.approaches(scenario) if approaches is None else approaches
+        plans = self.plan(scenario, spec, factor, approaches)
         planners = self.planners(scenario.limits)
         execution = self.execution_of(scenario)
         human, truth = plans.human, plans.ground_truth
@@ -240,13 +306,13 @@ class Experiment:
         evaluate = {"nominal": Weights(distance=None, visibility=None, legibility=None, smoothness=None),
                     "legibility": Weights(distance=None, visibility=None, nominal=None, smoothness=None)}
         out, separations, executed = {}, {}, {}
-        for name in self.approaches(scenario):
+        for name in approaches:
             if name in CLOSED_LOOP_APPROACHES:
-                motion, q, measured, plan_time, status = self.run_closed_loop(name, scenario, plans, execution)
+                motion, q, measured, plan_time, status = self.run_closed_loop(name, scenario, spec, plans, execution)
             else:
                 result = plans.results[name]
                 plan_time, status = result.solve_time, result.status
-                motion, q, measured = self.run_motion(name, result.trajectory, truth, execution)
+                motion, q, measured = self.run_motion(name, result.trajectory, truth, execution, factor)
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, truth, plans.target)
             times = np.arange(len(q)) / metrics.HUMAN_HZ
             executed[name] = Trajectory(times, q, self.robot.joint_names, velocities=motion(times, 1))
@@ -297,24 +363,16 @@ def dumps(results):
     return json.dumps(clean(results), indent=1, allow_nan=False)
 
 
-#: The experiment that forked worker processes run trials of (set before the pool starts).
-_SHARED = None
-
-
-def _trial(scenario, spec):
-    return _SHARED.trial(scenario, spec)
-
-
-def run(experiment, scenarios, out_dir, jobs=1, progress=tqdm.write):
-    """Run every trial (in ``jobs`` processes), writing ``results.json`` as each finishes, and
-    return the results. A trial that fails, or whose planner does not succeed, is recorded with its
-    reason and the run goes on."""
-    global _SHARED
+def run(experiment, scenarios, out_dir, jobs=1, scheduler=None, progress=tqdm.write):
+    """Run every trial (on ``jobs`` Dask workers of this machine, or on the Dask cluster at
+    ``scheduler``), writing ``results.json`` as each finishes, and return the results, the same
+    wherever the trials ran. A trial that fails, or whose planner does not succeed, is recorded
+    with its reason and the run goes on."""
     out_dir = Path(out_dir)
     config = {**experiment.config(), "limits": {s.name: s.limits for s in scenarios},
               "execution": {s.name: experiment.execution_of(s) for s in scenarios}, "run_s": RUN_S}
     results = {"config": config, "data": experiment.source.kind, "trials": [], "failures": []}
-    separations = {}
+    separated = {}
     tasks = [(scenario, spec) for scenario in scenarios for spec in scenario.humans]
     started = time.perf_counter()
     # A progress bar on a terminal (none in logs, where the line of each trial says as much).
@@ -328,13 +386,14 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=tqdm.write):
             results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "reason": f"{type(error).__name__}: {error}"})
             progress(f"{label}: FAILED ({error})")
         else:
-            results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "approaches": trial})
+            results["trials"].append({"scenario": scenario.name, "human": spec.trajectory, "world_offset": list(spec.world_offset),
+                                      "fold": spec.fold, "approaches": trial})
             folder = out_dir / "trajectories" / scenario.name / str(spec.trajectory)
             folder.mkdir(parents=True, exist_ok=True)
             for approach, motion in recording["motions"].items():
                 motion.to_json(folder / f"{approach}.json")
             (folder / "scene.json").write_text(json.dumps(recording["scene"]))
-            separations.setdefault(scenario.name, []).append(separation)
+            separated[scenario.name, spec.trajectory] = separation
             for approach, values in trial.items():
                 if values["status"] != "Converged":
                     results["failures"].append({"scenario": scenario.name, "human": spec.trajectory, "approach": approach,
@@ -342,24 +401,15 @@ def run(experiment, scenarios, out_dir, jobs=1, progress=tqdm.write):
             progress(f"{label}: done ({time.perf_counter() - started:.0f} s)")
         (out_dir / "results.json").write_text(dumps(results))
 
-    if jobs <= 1:
-        for done, (scenario, spec) in enumerate(tasks, start=1):
-            record(done, scenario, spec, lambda: experiment.trial(scenario, spec))
-            bar.update()
-    else:
-        import concurrent.futures
-        import multiprocessing
-
-        _SHARED = experiment
-        with concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
-            futures = {pool.submit(_trial, scenario, spec): (scenario, spec) for scenario, spec in tasks}
-            for done, future in enumerate(concurrent.futures.as_completed(futures), start=1):
-                scenario, spec = futures[future]
-                record(done, scenario, spec, future.result)
-                bar.update()
-        _SHARED = None
+    for done, ((scenario, spec), outcome) in enumerate(_parallel.run_tasks(Experiment.trial, experiment, tasks, jobs, scheduler), start=1):
+        record(done, scenario, spec, outcome)
+        bar.update()
     bar.close()
-    if jobs > 1:
-        order = {(s.name, h.trajectory): i for i, (s, h) in enumerate(tasks)}
-        results["trials"].sort(key=lambda t: order[(t["scenario"], t["human"])])
+    # In the tasks' order, however they finished.
+    order = {(s.name, h.trajectory): i for i, (s, h) in enumerate(tasks)}
+    for key in ("trials", "failures"):
+        results[key].sort(key=lambda t: order[(t["scenario"], t["human"])])
+    separations = {}
+    for (name, trajectory), separation in sorted(separated.items(), key=lambda item: order[item[0]]):
+        separations.setdefault(name, []).append(separation)
     return results, separations

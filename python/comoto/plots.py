@@ -140,3 +140,32 @@ def prediction_by_window_end(path, table, names):
     fig.suptitle("Prediction from any moment: held-out reaches, mean and SD over folds", fontsize=10)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
+
+
+def pareto(path, scenario, fronts, settings):
+    """Each approach's front for one scenario (:func:`comoto.sweep.fronts`): mean minimum
+    separation against mean deviation from the nominal, a point per factor of its ``settings``
+    (``{approach: what the factor scales}``), the factors written beside the ends; a hollow
+    marker where the robot did not reach its goal in every trial."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for approach, points in fronts.items():
+        nom, sep, goal = (np.array([p[m] for p in points]) for m in ("nom", "min_sep", "goal_reached"))
+        label = APPROACH_NAMES[approach] + (f" ({settings[approach]})" if approach in settings else "")
+        line, = ax.plot(nom, sep, label=label)
+        for arrived in (True, False):
+            shown = (goal >= 1.0) == arrived
+            ax.scatter(nom[shown], sep[shown], marker="*" if len(points) == 1 else "o", s=90 if len(points) == 1 else 22, zorder=3,
+                       color=line.get_color(), facecolors=line.get_color() if arrived else "white")
+        if len(points) > 1:
+            for p in (points[0], points[-1]):
+                ax.annotate(f"x{p['factor']:.3g}", (p["nom"], p["min_sep"]), textcoords="offset points", xytext=(4, 3), fontsize=7,
+                            color=line.get_color())
+    ax.set_xscale("symlog", linthresh=0.1)
+    ax.set_xlabel("deviation from the nominal, Nom (m, summed over waypoints)")
+    ax.set_ylabel("minimum separation (m)")
+    ax.set_title(f"{scenario}: means over the people; up and to the left is better; hollow: the goal not always reached", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)

@@ -53,6 +53,9 @@ class HumanSpec:
     resume_s: float = 0.0
     hold_s: float = 0.0
     blend_s: float = 0.3
+    fold: int | None = None
+    """With every person (:meth:`comoto.experiment.Experiment.everyone`), the fold whose
+    predictors did not train on this one."""
 
     @property
     def trajectories(self):
@@ -71,6 +74,28 @@ class HumanSpec:
 
 
 @dataclass(frozen=True)
+class Placement:
+    """Where a scenario of every person puts each one in the world: the right shoulder's first
+    frame at ``shoulder_xy`` (world x, y; m), the recorded height raised by ``lift`` (m). One rule
+    for everyone, since the listed people's offsets were chosen one by one."""
+
+    shoulder_xy: tuple
+    lift: float
+
+    def world_offset(self, motion):
+        """The shift from the motion-capture frame to the world for ``motion``."""
+        shoulder = motion.frames[0, :3]
+        return np.array([self.shoulder_xy[0] - shoulder[0], self.shoulder_xy[1] - shoulder[1], self.lift])
+
+    @classmethod
+    def fitted(cls, humans, motions):
+        """The placement of the mean listed person: the mean of their shoulders' first (x, y) in
+        the world and of their offsets' heights."""
+        placed = np.array([m.frames[0, :3] + h.world_offset for h, m in zip(humans, motions)])
+        return cls(tuple(float(v) for v in placed[:, :2].mean(axis=0)), float(np.mean([h.world_offset[2] for h in humans])))
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One scenario: the robot's task, where things are (world frame), and the people."""
 
@@ -82,10 +107,13 @@ class Scenario:
     goals: dict
     robot_base: np.ndarray
     target_object: np.ndarray
-    humans: tuple
+    humans: tuple | str
+    """The people (:class:`HumanSpec`), or ``"all"``: every person of the data, placed by
+    :attr:`placement` (:meth:`comoto.experiment.Experiment.everyone`)."""
     approaches: tuple = APPROACHES
     metrics: tuple = METRICS
     limits: str = "urdf"
+    placement: Placement | None = None
 
     @property
     def goal(self):
@@ -128,7 +156,8 @@ class Scenario:
                 if value.shape != (length,) or not np.all(np.isfinite(value)):
                     raise ScenarioError(f"scenario '{path}': field '{where}{name}' must hold {length} finite numbers")
             elif kind is not None and not isinstance(value, kind):
-                kind_name = "number" if isinstance(kind, tuple) else kind.__name__
+                kinds = kind if isinstance(kind, tuple) else (kind,)
+                kind_name = "number" if kinds == (int, float) else " or ".join(k.__name__ for k in kinds)
                 raise ScenarioError(f"scenario '{path}': field '{where}{name}' must be a {kind_name}")
             return value
 
@@ -140,9 +169,11 @@ class Scenario:
         kind = field("human_kind", str)
         if kind not in ("reach", "still"):
             raise ScenarioError(f"scenario '{path}': field 'human_kind' must be 'reach' or 'still', got '{kind}'")
-        humans = field("humans", list)
+        humans = field("humans", (list, str))
         if not humans:
             raise ScenarioError(f"scenario '{path}': 'humans' is empty")
+        if isinstance(humans, str) and humans != "all":
+            raise ScenarioError(f"scenario '{path}': field 'humans' must be a list of people or \"all\", got '{humans}'")
         def human(i, h):
             where = f"humans[{i}]."
             spec = {"trajectory": int(field("trajectory", int, source=h, where=where)), "world_offset": field("world_offset", "vector", 3, h, where)}
@@ -156,7 +187,15 @@ class Scenario:
                         spec[name] = float(value)
             return HumanSpec(**spec)
 
-        humans = tuple(human(i, h) for i, h in enumerate(humans))
+        placement = None
+        if humans == "all":
+            table = field("placement", dict)
+            lift = field("lift", (int, float), source=table, where="placement.")
+            if isinstance(lift, bool) or not np.isfinite(lift):
+                raise ScenarioError(f"scenario '{path}': field 'placement.lift' must be a finite number of metres")
+            placement = Placement(tuple(float(v) for v in field("shoulder_xy", "vector", 2, table, "placement.")), float(lift))
+        else:
+            humans = tuple(human(i, h) for i, h in enumerate(humans))
         limits = data.get("limits", "urdf")
         if limits not in LIMITS:
             raise ScenarioError(f"scenario '{path}': field 'limits' must be one of {', '.join(LIMITS)}, got {limits!r}")
@@ -171,7 +210,7 @@ class Scenario:
             name=field("name", str), description=str(data.get("description", "")), human_kind=kind,
             paper_start=field("start", "vector", 7), goal_name=goal, goals=goals, limits=limits,
             robot_base=field("robot_base", "vector", 3), target_object=field("target_object", "vector", 3),
-            humans=humans, **selections,
+            humans=humans, placement=placement, **selections,
         )
 
 
