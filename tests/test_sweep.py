@@ -46,8 +46,8 @@ def test_tasks_vary_every_swept_approach_and_run_the_nominal_once(small):
     assert all(set(experiment.SWEPT) <= set(approaches) for *_, approaches in tasks)
 
 
-def point(sep, nom, goal=1.0):
-    return {"min_sep": sep, "nom": nom, "goal_reached": goal}
+def point(sep, nom, goal=1.0, dst=50.0):
+    return {"min_sep": sep, "nom": nom, "goal_reached": goal, "dst": dst}
 
 
 def test_a_point_dominates_only_when_no_worse_on_separation_detour_and_arrival():
@@ -57,6 +57,11 @@ def test_a_point_dominates_only_when_no_worse_on_separation_detour_and_arrival()
     assert sweep.dominated(front, others) == [others[0], others[3]]
     # A robot that never arrives is not safer for the same detour.
     assert sweep.dominated([point(0.5, 0.1, goal=0.0)], [point(0.1, 1.0)]) == []
+    # Differences within the resolution (5 mm, 5 cm) are ties.
+    assert sweep.dominated([point(0.2, 1.0)], [point(0.197, 1.04)]) == []
+    assert sweep.dominated([point(0.2, 1.0)], [point(0.19, 1.04)]) == [point(0.19, 1.04)]
+    # On Dst instead of the separation.
+    assert sweep.dominated([point(0.1, 1.0, dst=60.0)], [point(0.2, 1.0, dst=50.0)], safety="dst") == [point(0.2, 1.0, dst=50.0)]
 
 
 def test_fronts_average_over_people_with_sample_sds(small):

@@ -144,28 +144,29 @@ def prediction_by_window_end(path, table, names):
 
 def pareto(path, scenario, fronts, settings):
     """Each approach's front for one scenario (:func:`comoto.sweep.fronts`): mean minimum
-    separation against mean deviation from the nominal, a point per factor of its ``settings``
-    (``{approach: what the factor scales}``), the factors written beside the ends; a hollow
-    marker where the robot did not reach its goal in every trial."""
+    separation (left) and mean Dst (right) against mean deviation from the nominal, a point per
+    factor of its ``settings`` (``{approach: what the factor scales}``), the factors written beside
+    the ends; a hollow marker where the robot did not reach its goal in every trial."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for approach, points in fronts.items():
-        nom, sep, goal = (np.array([p[m] for p in points]) for m in ("nom", "min_sep", "goal_reached"))
-        label = APPROACH_NAMES[approach] + (f" ({settings[approach]})" if approach in settings else "")
-        line, = ax.plot(nom, sep, label=label)
-        for arrived in (True, False):
-            shown = (goal >= 1.0) == arrived
-            ax.scatter(nom[shown], sep[shown], marker="*" if len(points) == 1 else "o", s=90 if len(points) == 1 else 22, zorder=3,
-                       color=line.get_color(), facecolors=line.get_color() if arrived else "white")
-        if len(points) > 1:
-            for p in (points[0], points[-1]):
-                ax.annotate(f"x{p['factor']:.3g}", (p["nom"], p["min_sep"]), textcoords="offset points", xytext=(4, 3), fontsize=7,
-                            color=line.get_color())
-    ax.set_xscale("symlog", linthresh=0.1)
-    ax.set_xlabel("deviation from the nominal, Nom (m, summed over waypoints)")
-    ax.set_ylabel("minimum separation (m)")
-    ax.set_title(f"{scenario}: means over the people; up and to the left is better; hollow: the goal not always reached", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    fig, panels = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True)
+    for ax, (metric, label) in zip(panels, (("min_sep", "minimum separation (m)"), ("dst", "Dst: time beyond 20 cm (%)"))):
+        for k, (approach, points) in enumerate(fronts.items()):
+            nom, value, goal = (np.array([p[m] for p in points]) for m in ("nom", metric, "goal_reached"))
+            name = APPROACH_NAMES[approach] + (f" ({settings[approach]})" if approach in settings else "")
+            color = f"C{k}"
+            ax.plot(nom, value, color=color, label=name)
+            for arrived in (True, False):
+                shown = (goal >= 1.0) == arrived
+                ax.scatter(nom[shown], value[shown], marker="*" if len(points) == 1 else "o", s=90 if len(points) == 1 else 22, zorder=3,
+                           color=color, facecolors=color if arrived else "white")
+            if len(points) > 1:
+                for p in (points[0], points[-1]):
+                    ax.annotate(f"x{p['factor']:.3g}", (p["nom"], p[metric]), textcoords="offset points", xytext=(4, 3), fontsize=7, color=color)
+        ax.set_xscale("symlog", linthresh=0.1)
+        ax.set_xlabel("deviation from the nominal, Nom (m, summed over waypoints)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    panels[0].legend(fontsize=7)
+    fig.suptitle(f"{scenario}: means over the people; up and to the left is better; hollow: the goal not always reached", fontsize=10)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

@@ -138,26 +138,36 @@ def fronts(document):
     return out
 
 
-def dominated(front, other):
-    """The points of ``other`` that some point of ``front`` dominates: at least as far from the
-    person (min_sep), at most as far from the nominal (nom) and at the goal at least as often
-    (goal_reached: a robot that never arrives is not safer for the same detour), better on one."""
+#: Differences of means below these count as ties when one point is compared with another: 5 mm
+#: of separation, 5 cm of summed deviation, one point of Dst; arrival rates compare exactly.
+RESOLUTION = {"min_sep": 0.005, "dst": 1.0, "nom": 0.05, "goal_reached": 0.0}
+#: What a front keeps the person by: the minimum separation, or the share of time beyond 20 cm.
+SAFETY = ("min_sep", "dst")
+
+
+def dominated(front, other, safety="min_sep"):
+    """The points of ``other`` that some point of ``front`` dominates: at least as safe
+    (``safety``, higher is better), at most as far from the nominal (nom) and at the goal at least
+    as often (goal_reached: a robot that never arrives is not safer for the same detour), better
+    on one, beyond :data:`RESOLUTION`."""
     def dominates(p, q):
-        at_least = p["min_sep"] >= q["min_sep"] and p["nom"] <= q["nom"] and p["goal_reached"] >= q["goal_reached"]
-        return at_least and (p["min_sep"] > q["min_sep"] or p["nom"] < q["nom"] or p["goal_reached"] > q["goal_reached"])
+        gains = [p[safety] - q[safety], q["nom"] - p["nom"], p["goal_reached"] - q["goal_reached"]]
+        tolerances = [RESOLUTION[safety], RESOLUTION["nom"], RESOLUTION["goal_reached"]]
+        return all(g >= -t for g, t in zip(gains, tolerances)) and any(g > t for g, t in zip(gains, tolerances))
 
     return [q for q in other if any(dominates(p, q) for p in front)]
 
 
-def dominance(fronts_of_scenario):
+def dominance(fronts_of_scenario, safety="min_sep"):
     """``[(approach, other, dominated points of other, points of other)]`` for every ordered pair
     of approaches where the first dominates at least one point of the second."""
-    return [(a, b, len(dominated(pa, pb)), len(pb)) for a, pa in fronts_of_scenario.items() for b, pb in fronts_of_scenario.items()
-            if a != b and dominated(pa, pb)]
+    return [(a, b, len(dominated(pa, pb, safety)), len(pb)) for a, pa in fronts_of_scenario.items() for b, pb in fronts_of_scenario.items()
+            if a != b and dominated(pa, pb, safety)]
 
 
 def markdown(document):
-    """The fronts as Markdown tables, one per scenario, and the dominance between them."""
+    """The fronts as Markdown tables, one per scenario, and the dominance between them on each
+    figure of :data:`SAFETY`."""
     lines = []
     for scenario, approaches in fronts(document).items():
         lines += [f"## {scenario}", "", "| approach | factor | min sep (m) | Nom (m) | Dst % | goal |", "|---|---|---|---|---|---|"]
@@ -166,6 +176,9 @@ def markdown(document):
                 factor = "-" if approach not in SWEPT else f"{p['factor']:.3g}"
                 lines.append(f"| {APPROACH_NAMES[approach]} | {factor} | {p['min_sep']:.3f} ± {p['min_sep_sd']:.3f} | {p['nom']:.2f} ± {p['nom_sd']:.2f} "
                              f"| {p['dst']:.1f} | {100 * p['goal_reached']:.0f} % |")
-        lines += [""] + [f"- {APPROACH_NAMES[a]} dominates {k} of {n} {APPROACH_NAMES[b]} point(s)" + (" (its whole front)" if k == n else "")
-                         for a, b, k, n in dominance(approaches)] + [""]
+        for safety, label in zip(SAFETY, ("minimum separation", "Dst")):
+            lines += ["", f"On {label}, Nom and arrival:"] + [
+                f"- {APPROACH_NAMES[a]} dominates {k} of {n} {APPROACH_NAMES[b]} point(s)" + (" (its whole front)" if k == n else "")
+                for a, b, k, n in dominance(approaches, safety)]
+        lines.append("")
     return "\n".join(lines)
