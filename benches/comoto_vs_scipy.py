@@ -1,7 +1,9 @@
 """The CoMOTO solve on the paper's setup (iiwa, spec 8.1 start and far goal, a person reaching
 across the path, 11 body joints, all five costs), comoto against a SciPy reference that minimizes
 the same objective (the numpy formulas of tests/numpy_reference.py, analytic gradients, SLSQP, the
-goal as an equality constraint), side by side. Both run on one core; times are medians.
+goal as an equality constraint), side by side. The reference computes its kinematics in vectorized
+numpy too (tests/numpy_kinematics.py: every waypoint at once, from the URDF), so that the ratio
+measures the methods rather than calls into the bindings. Both run on one core; times are medians.
 
 Targets: comoto's T = 20 solve under 5 ms; at least 50x faster than the reference and never worse
 in objective by more than 1 %.
@@ -21,32 +23,34 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import comoto  # noqa: E402
 import numpy_reference as ref  # noqa: E402
 from conftest import PAPER_LIMITS, Q_FAR, Q_START, reaching_person  # noqa: E402
+from numpy_kinematics import Chain  # noqa: E402
+
+URDF = Path(comoto.__file__).parent / "data" / "iiwa14.urdf"
 
 TARGET = np.array([0.5, 0.2, 0.08])
 GOALS = np.array([[0.478, 0.0, 0.070]])
-BODY = [("link_1", 0.1575), ("link_2", 0.0), ("link_3", 0.2045), ("link_4", 0.0), ("link_5", 0.1845), ("link_6", 0.0), ("link_7", 0.081)]
 
 
 class ScipyComoto:
-    """The CoMOTO objective over waypoints 1..T-1 for scipy.optimize.minimize."""
+    """The CoMOTO objective over waypoints 1..T-1 for scipy.optimize.minimize, on the robot's
+    cost points (``robot.cost_points()``) with the end effector at the tip."""
 
     def __init__(self, robot, human, nominal, weights):
-        self.robot, self.human, self.weights = robot, human, weights
+        self.chain = Chain.from_urdf(URDF, robot.tip_link)
+        self.body = robot.cost_points() + [(robot.tip_link, np.zeros(3))]
+        self.human, self.weights = human, weights
         self.head = human.joint("head")
         self.start, self.goal = nominal[0], nominal[-1]
         self.ee_nominal = self.kinematics(nominal)[1]
         self.goal_ee = self.ee_nominal[-1]
 
     def kinematics(self, q, jacobians=False):
-        points, ee, jp, je = [], [], [], []
-        for qt in q:
-            frames = self.robot.fk(qt)
-            points.append([frames[link][:3, :3] @ [0, 0, z] + frames[link][:3, 3] for link, z in BODY])
-            ee.append(frames["tool0"][:3, 3])
-            if jacobians:
-                jp.append([self.robot.jacobian(qt, link, (0, 0, z))[:3] for link, z in BODY])
-                je.append(self.robot.jacobian(qt, "tool0")[:3])
-        return np.array(points), np.array(ee), np.array(jp), np.array(je)
+        """Body points (T, P, 3), end effector (T, 3) and, if asked, their Jacobians."""
+        points = self.chain.points(q, self.body)
+        if not jacobians:
+            return points[:, :-1], points[:, -1], None, None
+        j = self.chain.jacobians(q, self.body)
+        return points[:, :-1], points[:, -1], j[:, :-1], j[:, -1]
 
     def trajectory(self, x):
         return np.vstack([self.start, x.reshape(-1, 7)])

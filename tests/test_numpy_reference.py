@@ -33,3 +33,26 @@ def test_reference_gradients(rng):
     ]
     for f, analytic, x in pairs:
         np.testing.assert_allclose(analytic, central(f, x), rtol=1e-6, atol=1e-6 * max(1.0, abs(f(x))))
+
+
+def test_numpy_kinematics_match_the_core_and_their_differences(rng):
+    """The SciPy benchmark's vectorized kinematics, from the URDF alone: the same points as the
+    core's FK, Jacobians equal to the core's and to central differences."""
+    from pathlib import Path
+
+    import comoto
+    from numpy_kinematics import Chain
+
+    robot = comoto.Robot.iiwa14()
+    chain = Chain.from_urdf(Path(comoto.__file__).parent / "data" / "iiwa14.urdf", robot.tip_link)
+    body = robot.cost_points() + [(robot.tip_link, np.array([0.01, -0.02, 0.03]))]
+    q = rng.uniform(robot.lower_limits, robot.upper_limits, (5, robot.dof))
+    points, jacobians = chain.points(q, body), chain.jacobians(q, body)
+    for t in range(len(q)):
+        for p, (link, offset) in enumerate(body):
+            pose = robot.fk(q[t], link)
+            np.testing.assert_allclose(points[t, p], pose[:3, :3] @ offset + pose[:3, 3], atol=1e-12)
+            np.testing.assert_allclose(jacobians[t, p], robot.jacobian(q[t], link, offset)[:3], atol=1e-12)
+    for p in range(len(body)):
+        numeric = np.stack([central(lambda x: chain.points(x[None], body)[0, p, a], q[0]) for a in range(3)])
+        np.testing.assert_allclose(jacobians[0, p], numeric, atol=1e-8)
