@@ -83,8 +83,7 @@ def test_robot_timeline_follows_the_waypoints_and_holds_the_last():
 @pytest.fixture(scope="module")
 def iiwa_points():
     robot = comoto.Robot.iiwa14()
-    offsets = [0.1575, 0.0, 0.2045, 0.0, 0.1845, 0.0, 0.081]
-    return robot, [(f"link_{i + 1}", np.array([0, 0, z])) for i, z in enumerate(offsets)]
+    return robot, robot.cost_points()
 
 
 def test_speed_adjusted_runs_at_full_speed_when_far_and_stops_in_the_way(iiwa_points):

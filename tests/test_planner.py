@@ -10,7 +10,6 @@ import comoto
 import numpy_reference as ref
 from conftest import PAPER_LIMITS, Q_FAR, Q_NEAR, Q_START, in_threads, reaching_person
 
-BODY = [("link_1", 0.1575), ("link_2", 0.0), ("link_3", 0.2045), ("link_4", 0.0), ("link_5", 0.1845), ("link_6", 0.0), ("link_7", 0.081)]
 TARGET = np.array([0.5, 0.2, 0.08])
 GOALS = np.array([[0.478, 0.0, 0.070], [0.752, 0.09, -0.089]])
 
@@ -20,7 +19,7 @@ def positions(robot, trajectory):
     points, ee = [], []
     for q in trajectory:
         frames = robot.fk(q)
-        points.append([frames[link][:3, :3] @ [0, 0, z] + frames[link][:3, 3] for link, z in BODY])
+        points.append([frames[link][:3, :3] @ offset + frames[link][:3, 3] for link, offset in robot.cost_points()])
         ee.append(frames["tool0"][:3, 3])
     return np.array(points), np.array(ee)
 
@@ -333,3 +332,12 @@ def test_a_clearance_is_kept_from_the_predicted_person_at_every_interior_waypoin
     assert separations(kept).min() >= 0.15 - 0.01 and kept.costs["clearance"] < 0.01
     with pytest.raises(comoto.InputError, match="clearance: expected a non-negative distance"):
         planner.plan(start, goal, person, clearance=-0.1)
+
+
+def test_the_python_defaults_are_the_cores_and_the_specs():
+    """One source: the Python defaults read the core's, which are the spec's (ALGORITHMS.md)."""
+    assert comoto.Weights() == comoto.Weights(distance=2000.0, visibility=1.5, legibility=2000.0, nominal=750.0, smoothness=300.0)
+    assert comoto.Weights().as_dict() == comoto._core.DEFAULT_WEIGHTS
+    planner = comoto.Planner(comoto.Robot.iiwa14())
+    assert (planner.timesteps, planner.dt) == (20, 0.1)
+    assert comoto.SKELETON_JOINTS[5] == "head" and len(comoto.SKELETON_JOINTS) == 11

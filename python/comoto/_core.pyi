@@ -7,9 +7,16 @@ from typing import Any, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["HumanPrediction", "IIWA14_URDF", "Obstacle", "Planner", "Robot", "__version__"]
+__all__ = ["DEFAULT_SETTINGS", "DEFAULT_WEIGHTS", "HumanPrediction", "IIWA14_URDF", "Obstacle", "Planner", "Robot", "SKELETON_JOINTS", "__version__",
+           "gaze_angles"]
 __version__: str
 IIWA14_URDF: str
+SKELETON_JOINTS: list[str]
+DEFAULT_WEIGHTS: dict[str, float | None]
+DEFAULT_SETTINGS: dict[str, int | float | str]
+
+def gaze_angles(target: tuple[float, float, float] | list[float] | NDArray[np.float64], heads: NDArray[np.float64],
+                ees: NDArray[np.float64]) -> NDArray[np.float64]: ...
 
 @final
 class Obstacle:

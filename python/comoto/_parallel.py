@@ -41,7 +41,10 @@ def run_tasks(function, shared, tasks, jobs=1, scheduler=None):
     from dask.distributed import Client, LocalCluster, as_completed
 
     if scheduler is None:
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+        # The dashboard on a free port, so that two runs on one machine do not collide; the
+        # workers' logs silenced (a trial's error comes back as its failure; a worker's heartbeat
+        # racing the scheduler's shutdown is no error).
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
         client = Client(cluster)
     else:
         cluster, client = None, Client(scheduler)

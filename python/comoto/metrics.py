@@ -2,8 +2,55 @@
 frame. The human moves at 100 Hz; the robot follows its :class:`~comoto.Trajectory`, held at the
 end."""
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy.spatial.distance import cdist
+
+from . import _core
+
+
+class Metric(NamedTuple):
+    """What the experiment records of a trial, and how tables show it."""
+
+    name: str
+    label: str | None
+    """The table's column; None for a figure kept in ``results.json`` only."""
+    higher_is_better: bool
+    ranked: bool = True
+    """Tables mark the best approach; False for figures that describe a run."""
+    digits: int = 1
+    unit: str = ""
+    """``"ms"``: seconds shown in milliseconds; ``"%"``: a fraction shown in percent, without SD."""
+    tested: bool = False
+    """The experiment's statistics compare the approaches on it."""
+
+
+#: Every figure of a trial, in the tables' order: the paper's, then the execution's, then the
+#: closed loop's.
+METRICS = (
+    Metric("dst", "Dst %", True, tested=True),
+    Metric("vis", "Vis %", True, tested=True),
+    Metric("leg", "Leg", True, tested=True),
+    Metric("leg_cc", "Leg (code)", True, tested=True),
+    Metric("nom", "Nom (m)", False, tested=True),
+    Metric("nom_sq", None, False),
+    Metric("min_sep", "min sep (m)", True, digits=3),
+    Metric("goal_reached", "goal", True, ranked=False, unit="%"),
+    Metric("peak_speed_ratio", "v/limit", False, ranked=False, digits=2),
+    Metric("tracking_error_mm", "track (mm)", False, ranked=False),
+    Metric("contact_time", "contact (s)", False, digits=2),
+    Metric("peak_penetration_mm", "pen (mm)", False),
+    Metric("protective_breaks", "floor (s)", False, digits=2),
+    Metric("person_intrusion_time", "intrusion (s)", False, digits=2),
+    Metric("time_to_goal", "t goal (s)", False, ranked=False, digits=2),
+    Metric("plan_time", "plan (ms)", False, ranked=False, unit="ms"),
+    Metric("solve_time_p50", "solve p50 (ms)", False, ranked=False, unit="ms"),
+    Metric("solve_time_p99", "solve p99 (ms)", False, ranked=False, unit="ms"),
+    Metric("deadline_misses", "misses", False, ranked=False, digits=0),
+    Metric("replans", "replans", True, ranked=False, digits=0),
+)
+BY_NAME = {m.name: m for m in METRICS}
 
 #: Human segments (skeleton joint pairs), spheres per segment, and radius (m) of the sphere model.
 HUMAN_SEGMENTS = ((0, 1), (1, 2), (2, 3), (0, 4), (4, 5), (4, 6), (4, 7), (7, 8), (8, 9), (9, 10))
@@ -59,10 +106,9 @@ def body_points(robot, points, q):
 
 
 def angles(target, head, ee):
-    """Angle between the gaze (head to target) and the direction from the head to the end effector."""
-    u, v = target - head, ee - head
-    cos = np.sum(u * v, axis=-1) / (np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1))
-    return np.arccos(np.clip(cos, -1, 1))
+    """Angle between the gaze (head to target) and the direction from the head to the end effector,
+    per row of ``head`` and ``ee`` (K, 3): the visibility cost's own (the core's)."""
+    return _core.gaze_angles(tuple(np.asarray(target, dtype=float)), np.asarray(head, dtype=float), np.asarray(ee, dtype=float))
 
 
 def settling_time(times, positions, goal, tolerance=GOAL_TOLERANCE):

@@ -14,22 +14,27 @@ from .geometry import Obstacle
 from .trajectory import Trajectory
 
 
+#: The core's defaults, which the Python ones are.
+_WEIGHTS, _SETTINGS = _core.DEFAULT_WEIGHTS, _core.DEFAULT_SETTINGS
+
+
 @dataclass(frozen=True)
 class Weights:
-    """Weights of the CoMOTO objective; ``None`` leaves a term out.
+    __doc__ = f"""Weights of the CoMOTO objective; ``None`` leaves a term out.
 
-    The defaults are the CoMOTO authors' (distance 2000, visibility 1.5, legibility 2000,
-    smoothness 300), except ``nominal``: comoto's nominal term is the squared end-effector
-    deviation, and 750 gives it the pull of the authors' 100 x L1 at a 10 cm deviation.
+    The defaults are the CoMOTO authors' (distance {_WEIGHTS["distance"]:g}, visibility {_WEIGHTS["visibility"]:g},
+    legibility {_WEIGHTS["legibility"]:g}, smoothness {_WEIGHTS["smoothness"]:g}), except ``nominal``: comoto's nominal
+    term is the squared end-effector deviation, and {_WEIGHTS["nominal"]:g} gives it the pull of the authors'
+    100 x L1 at a 10 cm deviation.
     """
 
-    distance: float | None = 2000.0
-    visibility: float | None = 1.5
-    legibility: float | None = 2000.0
-    nominal: float | None = 750.0
-    smoothness: float | None = 300.0
-    path_length: float | None = None
-    joint_velocity: float | None = None
+    distance: float | None = _WEIGHTS["distance"]
+    visibility: float | None = _WEIGHTS["visibility"]
+    legibility: float | None = _WEIGHTS["legibility"]
+    nominal: float | None = _WEIGHTS["nominal"]
+    smoothness: float | None = _WEIGHTS["smoothness"]
+    path_length: float | None = _WEIGHTS["path_length"]
+    joint_velocity: float | None = _WEIGHTS["joint_velocity"]
 
     def __post_init__(self):
         for field in dataclasses.fields(self):
@@ -78,7 +83,7 @@ class PlanResult:
 
 
 class Planner:
-    """Plans joint trajectories of ``timesteps`` waypoints ``dt`` seconds apart for ``robot``.
+    __doc__ = f"""Plans joint trajectories of ``timesteps`` waypoints ``dt`` seconds apart for ``robot``.
 
     Parameters
     ----------
@@ -100,18 +105,18 @@ class Planner:
         Clearance kept from obstacles (m).
     collision_substeps : int
         Collision checks between consecutive waypoints.
-    legibility : {"dragan", "comoto_code"}
+    legibility : {{"dragan", "comoto_code"}}
         Dragan's normalized legibility over the candidate goals, or the CoMOTO authors' form.
-    visibility_scale : {"diag_norm", "none"}
+    visibility_scale : {{"diag_norm", "none"}}
         Divide the gaze angle by the norm of the head's variances (as the authors), or not.
     max_iter : int, optional
-        SQP iterations per penalty iteration (TrajOpt's 40 by default).
+        SQP iterations per penalty iteration (TrajOpt's {_SETTINGS["max_iter"]} by default).
     trust_box_size : float, optional
         Initial trust size (rad): how far a joint may move against a linear model in one step
-        (TrajOpt's 0.1 by default).
+        (TrajOpt's {_SETTINGS["trust_box_size"]:g} by default).
     min_approx_improve, min_approx_improve_frac : float, optional
         Stop when a step's model promises less improvement than this, or than this fraction of
-        the objective (TrajOpt's 1e-4 and 1e-3 by default).
+        the objective (TrajOpt's {_SETTINGS["min_approx_improve"]:g} and {_SETTINGS["min_approx_improve_frac"]:g} by default).
     time_limit : float, optional
         Wall-clock seconds a plan may take: when they are up, it returns the last accepted iterate
         (within the limits) with status ``"DeadlineReached"``. None by default.
@@ -122,9 +127,9 @@ class Planner:
     of :class:`Trajectory`), not only at the waypoints; a plan that breaks one is not a success.
     """
 
-    def __init__(self, robot, timesteps=20, dt=0.1, weights=None, joint_limits=None, velocity_limits="urdf",
-                 acceleration_limits=None, d_safe=0.025, collision_substeps=5, legibility="dragan", visibility_scale="diag_norm",
-                 max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None, time_limit=None):
+    def __init__(self, robot, timesteps=_SETTINGS["timesteps"], dt=_SETTINGS["dt"], weights=None, joint_limits=None, velocity_limits="urdf",
+                 acceleration_limits=None, d_safe=_SETTINGS["d_safe"], collision_substeps=_SETTINGS["collision_substeps"],
+                 legibility=_SETTINGS["legibility"], visibility_scale=_SETTINGS["visibility_scale"], max_iter=None, trust_box_size=None, min_approx_improve=None, min_approx_improve_frac=None, time_limit=None):
         self._params = {k: v for k, v in locals().items() if k not in ("self", "robot")}
         for name, value in (("timesteps", timesteps), ("collision_substeps", collision_substeps)):
             # The core checks the range; this keeps a negative or huge value from the conversion's OverflowError.

@@ -4,9 +4,17 @@ predictors' accuracy from any moment of a motion."""
 
 import numpy as np
 
+from .metrics import BY_NAME
 from .report import APPROACH_NAMES
 
-RADAR_METRICS = (("dst", "Dst %", False), ("vis", "Vis %", False), ("leg", "Leg", False), ("nom", "Nom (1 - Nom / largest)", True))
+def _radar_axis(name):
+    """``(metric, label, inverted)``: a metric where less is better is drawn inverted."""
+    metric = BY_NAME[name]
+    short = metric.label.split()[0]
+    return name, (metric.label if metric.higher_is_better else f"{short} (1 - {short} / largest)"), not metric.higher_is_better
+
+
+RADAR_METRICS = tuple(_radar_axis(name) for name in ("dst", "vis", "leg", "nom"))
 
 
 def _pyplot():

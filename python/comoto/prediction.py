@@ -7,11 +7,8 @@ from . import _core
 from ._validation import as_float_array
 from .errors import InputError
 
-#: The 11 body joints of the CoMOTO skeleton, in order.
-SKELETON_JOINTS = (
-    "right_shoulder", "right_elbow", "right_wrist", "right_palm", "neck", "head", "torso",
-    "left_shoulder", "left_elbow", "left_wrist", "left_palm",
-)
+#: The 11 body joints of the CoMOTO skeleton, in order (the core's).
+SKELETON_JOINTS = tuple(_core.SKELETON_JOINTS)
 
 
 class HumanPrediction:

@@ -4,40 +4,32 @@ bold, significance marks), for the terminal, Markdown and CSV."""
 import csv
 import math
 
-from .stats import HIGHER_IS_BETTER
+from .metrics import BY_NAME, METRICS
 
 APPROACH_NAMES = {"comoto": "CoMOTO", "nominal": "Nominal", "speed-adjusted": "Speed-Adj", "legible": "Legible", "dist-vis": "Dist+Vis",
                   "comoto-closed-loop": "CoMOTO-CL", "comoto-closed-loop-constpos": "CL-constpos", "comoto-closed-loop-now": "CL-now"}
-COLUMNS = (("dst", "Dst %"), ("vis", "Vis %"), ("leg", "Leg"), ("leg_cc", "Leg (code)"), ("nom", "Nom (m)"),
-           ("min_sep", "min sep (m)"), ("goal_reached", "goal"), ("peak_speed_ratio", "v/limit"), ("tracking_error_mm", "track (mm)"),
-           ("contact_time", "contact (s)"), ("peak_penetration_mm", "pen (mm)"), ("protective_breaks", "floor (s)"),
-           ("person_intrusion_time", "intrusion (s)"), ("time_to_goal", "t goal (s)"), ("plan_time", "plan (ms)"),
-           ("solve_time_p50", "solve p50 (ms)"), ("solve_time_p99", "solve p99 (ms)"), ("deadline_misses", "misses"), ("replans", "replans"))
-#: Figures in seconds shown in milliseconds.
-_MILLISECONDS = ("plan_time", "solve_time_p50", "solve_time_p99")
-#: Figures that describe a run rather than rank the approaches.
-_UNRANKED = ("plan_time", "goal_reached", "peak_speed_ratio", "tracking_error_mm", "time_to_goal") + _MILLISECONDS + ("deadline_misses", "replans")
+COLUMNS = tuple((m.name, m.label) for m in METRICS if m.label)
 
 
-def _cell(stat, metric):
+def cell(stat, metric):
+    """A table's text for one mean and SD ``stat`` of ``metric``, as :data:`~comoto.metrics.METRICS` says."""
     mean, sd = stat["mean"], stat["sd"]
     if mean is None or math.isnan(mean):
         return "n/a"
-    if metric in _MILLISECONDS:
+    info = BY_NAME[metric]
+    if info.unit == "ms":
         return f"{mean * 1e3:.1f} ± {sd * 1e3:.1f}"
-    if metric == "goal_reached":
+    if info.unit == "%":
         return f"{mean * 100:.0f} %"
-    digits = {"min_sep": 3, "peak_speed_ratio": 2, "contact_time": 2, "protective_breaks": 2, "person_intrusion_time": 2, "time_to_goal": 2,
-              "deadline_misses": 0, "replans": 0}.get(metric, 1)
-    return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+    return f"{mean:.{info.digits}f} ± {sd:.{info.digits}f}"
 
 
 def _best(summary, scenario, metric):
     """The approaches with the best mean (all of them when tied)."""
     means = {a: m[metric]["mean"] for a, m in summary[scenario].items() if metric in m and not math.isnan(m[metric]["mean"])}
-    if not means or metric in _UNRANKED:
+    if not means or not BY_NAME[metric].ranked:
         return set()
-    best = (max if metric in HIGHER_IS_BETTER else min)(means.values())
+    best = (max if BY_NAME[metric].higher_is_better else min)(means.values())
     tied = {a for a, v in means.items() if abs(v - best) <= 1e-9 * max(1.0, abs(best))}
     return set() if len(tied) == len(means) else tied
 
@@ -55,7 +47,7 @@ def rows(summary, stats):
                 if metric not in approaches[approach]:
                     cells.append(("", False))
                     continue
-                text = _cell(approaches[approach][metric], metric)
+                text = cell(approaches[approach][metric], metric)
                 test = stats.get(scenario, {}).get(metric, {})
                 if test.get("best") == approach and test.get("mark"):
                     text += f" ({test['mark']})"

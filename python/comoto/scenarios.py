@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import metrics
 from .errors import InputError
 from .human import RATE_HZ
 from .robot import Robot
@@ -30,9 +31,7 @@ LIMITS = ("urdf", "paper")
 #: is fitted to the paper start's tool pose, which the real arm cannot reach: the tool's place
 #: matters more to the person than its roll.
 START_ORIENTATION_WEIGHT = 0.1
-METRICS = ("dst", "vis", "leg", "leg_cc", "nom", "nom_sq", "min_sep", "goal_reached", "peak_speed_ratio", "tracking_error_mm",
-           "contact_time", "peak_penetration_mm", "plan_time", "time_to_goal", "solve_time_p50", "solve_time_p99", "deadline_misses", "replans",
-           "protective_breaks", "person_intrusion_time")
+METRICS = tuple(m.name for m in metrics.METRICS)
 
 
 class ScenarioError(InputError):

@@ -11,9 +11,9 @@ from scipy import stats as scipy_stats
 from statsmodels.stats.anova import AnovaRM
 from statsmodels.stats.multitest import multipletests
 
-#: Metrics where more is better; the rest (nom, nom_sq, plan_time) are better lower.
-HIGHER_IS_BETTER = {"dst", "vis", "leg", "leg_cc", "min_sep", "goal_reached", "replans"}
-TESTED = ("dst", "vis", "leg", "leg_cc", "nom")
+from .metrics import BY_NAME, METRICS
+
+TESTED = tuple(m.name for m in METRICS if m.tested)
 
 
 def summarize(trials):
@@ -57,7 +57,7 @@ def test(trials, scenario, metric):
         except (ValueError, np.linalg.LinAlgError) as error:
             return {"p": None, "reason": f"ANOVA failed: {error}"}
     table = frame.pivot(index="subject", columns="approach", values="value")
-    sign = 1.0 if metric in HIGHER_IS_BETTER else -1.0
+    sign = 1.0 if BY_NAME[metric].higher_is_better else -1.0
     best = str((table.mean() * sign).idxmax())
     others = [a for a in table.columns if a != best]
     pairs = {}

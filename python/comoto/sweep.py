@@ -13,13 +13,16 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from . import _parallel
+from . import _parallel, report
 from .errors import InputError
 from .experiment import SWEPT, Experiment, dumps
+from .metrics import BY_NAME
 from .report import APPROACH_NAMES
 
 #: Figures a sweep keeps of every trial: the fronts' axes, and what qualifies them.
 RECORDED = ("min_sep", "nom", "dst", "vis", "leg", "goal_reached", "time_to_goal", "status")
+#: The fronts' table: its figures, in order.
+TABLE = ("min_sep", "nom", "dst", "goal_reached")
 #: Factors span this range, evenly in log (4 times less to 4 times more than each approach's own).
 FACTOR_RANGE = (0.25, 4.0)
 
@@ -170,12 +173,12 @@ def markdown(document):
     figure of :data:`SAFETY`."""
     lines = []
     for scenario, approaches in fronts(document).items():
-        lines += [f"## {scenario}", "", "| approach | factor | min sep (m) | Nom (m) | Dst % | goal |", "|---|---|---|---|---|---|"]
+        lines += [f"## {scenario}", "", "| approach | factor | " + " | ".join(BY_NAME[m].label for m in TABLE) + " |", "|---" * (2 + len(TABLE)) + "|"]
         for approach, points in approaches.items():
             for p in points:
                 factor = "-" if approach not in SWEPT else f"{p['factor']:.3g}"
-                lines.append(f"| {APPROACH_NAMES[approach]} | {factor} | {p['min_sep']:.3f} ± {p['min_sep_sd']:.3f} | {p['nom']:.2f} ± {p['nom_sd']:.2f} "
-                             f"| {p['dst']:.1f} | {100 * p['goal_reached']:.0f} % |")
+                cells = [report.cell({"mean": p[m], "sd": p[f"{m}_sd"]}, m) for m in TABLE]
+                lines.append(f"| {APPROACH_NAMES[approach]} | {factor} | " + " | ".join(cells) + " |")
         for safety, label in zip(SAFETY, ("minimum separation", "Dst")):
             lines += ["", f"On {label}, Nom and arrival:"] + [
                 f"- {APPROACH_NAMES[a]} dominates {k} of {n} {APPROACH_NAMES[b]} point(s)" + (" (its whole front)" if k == n else "")

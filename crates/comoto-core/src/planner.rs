@@ -40,6 +40,30 @@ pub struct Weights {
     pub joint_velocity: Option<f64>,
 }
 
+impl Weights {
+    /// Every term's name.
+    pub const TERMS: [&'static str; 7] = ["distance", "visibility", "legibility", "nominal", "smoothness", "path_length", "joint_velocity"];
+
+    /// No term at all.
+    pub fn none() -> Self {
+        Self { distance: None, visibility: None, legibility: None, nominal: None, smoothness: None, path_length: None, joint_velocity: None }
+    }
+
+    /// The weight of the term called `name` (one of [`Weights::TERMS`]).
+    pub fn term_mut(&mut self, name: &str) -> Option<&mut Option<f64>> {
+        Some(match name {
+            "distance" => &mut self.distance,
+            "visibility" => &mut self.visibility,
+            "legibility" => &mut self.legibility,
+            "nominal" => &mut self.nominal,
+            "smoothness" => &mut self.smoothness,
+            "path_length" => &mut self.path_length,
+            "joint_velocity" => &mut self.joint_velocity,
+            _ => return None,
+        })
+    }
+}
+
 impl Default for Weights {
     fn default() -> Self {
         Self {

@@ -14,19 +14,10 @@ pub struct RobotPoints {
 }
 
 impl RobotPoints {
-    /// The points of the CoMOTO paper for a KUKA iiwa with the industrial link names (the origins of
-    /// `iiwa_link_1..7` of the iiwa_stack description), else the origin of each actuated joint's
-    /// child link; the end effector is the tip link's origin.
+    /// The robot's own cost points ([`Robot::cost_points`]); the end effector is the tip link's
+    /// origin.
     pub fn default_for(robot: &Robot) -> Self {
-        let iiwa: [(&str, f64); 7] =
-            [("link_1", 0.1575), ("link_2", 0.0), ("link_3", 0.2045), ("link_4", 0.0), ("link_5", 0.1845), ("link_6", 0.0), ("link_7", 0.081)];
-        let body = iiwa
-            .iter()
-            .map(|&(name, z)| robot.link_index(name).ok().map(|l| (l, Point3::new(0.0, 0.0, z))))
-            .collect::<Option<Vec<_>>>()
-            .filter(|_| robot.dof() == 7 && robot.links()[robot.tip_link()].name == "tool0")
-            .unwrap_or_else(|| robot.joints().iter().map(|j| (j.link, Point3::origin())).collect());
-        Self { body, end_effector: (robot.tip_link(), Point3::origin()) }
+        Self { body: robot.cost_points(), end_effector: (robot.tip_link(), Point3::origin()) }
     }
 }
 

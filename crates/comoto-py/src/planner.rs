@@ -3,13 +3,13 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use comoto_core::costs::{LegibilityMode, Limb, VisibilityScale};
+use comoto_core::costs::{LegibilityMode, Limb, VisibilityScale, gaze_angle};
 use comoto_core::human::HumanPrediction;
 use comoto_core::planner::Protective;
 use comoto_core::{Error, Limits, Obstacle, Planner, PlannerSettings, Scene, ScoResult, ScoSettings, Weights};
 use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -50,21 +50,66 @@ fn obstacles(list: Vec<PyRef<'_, PyObstacle>>) -> Vec<Obstacle> {
 }
 
 fn weights(d: &HashMap<String, Option<f64>>) -> PyResult<Weights> {
-    let mut w = Weights { distance: None, visibility: None, legibility: None, nominal: None, smoothness: None, path_length: None, joint_velocity: None };
+    let mut w = Weights::none();
     for (name, value) in d {
-        let slot = match name.as_str() {
-            "distance" => &mut w.distance,
-            "visibility" => &mut w.visibility,
-            "legibility" => &mut w.legibility,
-            "nominal" => &mut w.nominal,
-            "smoothness" => &mut w.smoothness,
-            "path_length" => &mut w.path_length,
-            "joint_velocity" => &mut w.joint_velocity,
-            other => return Err(py_err(Error::InvalidArgument { argument: "weights".into(), message: format!("unknown term '{other}'") })),
-        };
+        let slot = w.term_mut(name).ok_or_else(|| py_err(Error::InvalidArgument { argument: "weights".into(), message: format!("unknown term '{name}'") }))?;
         *slot = *value;
     }
     Ok(w)
+}
+
+/// The Python names of the legibility forms and of the visibility scalings.
+const LEGIBILITY: [(&str, LegibilityMode); 2] = [("dragan", LegibilityMode::Dragan), ("comoto_code", LegibilityMode::ComotoCode)];
+const VISIBILITY_SCALE: [(&str, VisibilityScale); 2] = [("diag_norm", VisibilityScale::DiagonalNorm), ("none", VisibilityScale::None)];
+
+fn parse<T: Copy>(table: &[(&str, T)], argument: &str, name: &str) -> PyResult<T> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| {
+        let known: Vec<String> = table.iter().map(|(n, _)| format!("'{n}'")).collect();
+        py_err(Error::InvalidArgument { argument: argument.into(), message: format!("expected {}, got '{name}'", known.join(" or ")) })
+    })
+}
+
+fn name_of<T: PartialEq>(table: &[(&'static str, T)], value: &T) -> &'static str {
+    table.iter().find(|(_, v)| v == value).map(|(n, _)| *n).expect("every value has a name")
+}
+
+/// The angle (rad) between the gaze from each of `heads` (n, 3) to `target` and the direction from
+/// that head to each of `ees` (n, 3): the visibility cost's, for the Vis metric.
+#[pyfunction]
+pub fn gaze_angles<'py>(py: Python<'py>, target: [f64; 3], heads: PyReadonlyArray2<'py, f64>, ees: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (heads, ees) = (points3(heads, "heads")?, points3(ees, "ees")?);
+    if heads.len() != ees.len() {
+        return Err(py_err(Error::InvalidArgument { argument: "ees".into(), message: format!("expected {} rows like heads, got {}", heads.len(), ees.len()) }));
+    }
+    let target = Vector3::from(target);
+    Ok(heads.iter().zip(&ees).map(|(h, e)| gaze_angle(&target, h, e).0).collect::<Vec<_>>().into_pyarray(py))
+}
+
+/// The core's default weights, `{term: weight or None}`: the Python defaults read them.
+pub fn default_weights(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let dict = PyDict::new(py);
+    let mut defaults = Weights::default();
+    for name in Weights::TERMS {
+        dict.set_item(name, *defaults.term_mut(name).expect("a term"))?;
+    }
+    Ok(dict)
+}
+
+/// The core's default planner and optimizer settings under their Python names.
+pub fn default_settings(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let s = PlannerSettings::default();
+    let dict = PyDict::new(py);
+    dict.set_item("timesteps", s.n_timesteps)?;
+    dict.set_item("dt", s.dt_s)?;
+    dict.set_item("d_safe", s.d_safe_m)?;
+    dict.set_item("collision_substeps", s.collision_substeps)?;
+    dict.set_item("legibility", name_of(&LEGIBILITY, &s.legibility))?;
+    dict.set_item("visibility_scale", name_of(&VISIBILITY_SCALE, &s.visibility_scale))?;
+    dict.set_item("max_iter", s.sco.max_iter)?;
+    dict.set_item("trust_box_size", s.sco.trust_box_size)?;
+    dict.set_item("min_approx_improve", s.sco.min_approx_improve)?;
+    dict.set_item("min_approx_improve_frac", s.sco.min_approx_improve_frac)?;
+    Ok(dict)
 }
 
 fn result_dict<'py>(py: Python<'py>, result: ScoResult, dof: usize) -> PyResult<Bound<'py, PyDict>> {
@@ -141,16 +186,8 @@ impl PyPlanner {
         sco: HashMap<String, f64>,
     ) -> PyResult<Self> {
         let bad = |argument: &str, message: String| py_err(Error::InvalidArgument { argument: argument.into(), message });
-        let legibility = match legibility {
-            "dragan" => LegibilityMode::Dragan,
-            "comoto_code" => LegibilityMode::ComotoCode,
-            other => return Err(bad("legibility", format!("expected 'dragan' or 'comoto_code', got '{other}'"))),
-        };
-        let visibility_scale = match visibility_scale {
-            "diag_norm" => VisibilityScale::DiagonalNorm,
-            "none" => VisibilityScale::None,
-            other => return Err(bad("visibility_scale", format!("expected 'diag_norm' or 'none', got '{other}'"))),
-        };
+        let legibility = parse(&LEGIBILITY, "legibility", legibility)?;
+        let visibility_scale = parse(&VISIBILITY_SCALE, "visibility_scale", visibility_scale)?;
         let mut settings = ScoSettings::default();
         for (name, value) in sco {
             match name.as_str() {

@@ -87,7 +87,7 @@ impl PyRobot {
 
     /// The robot points the costs look at: `(link name, offset in the link)` along the arm.
     fn cost_points(&self) -> Vec<(String, [f64; 3])> {
-        comoto_core::RobotPoints::default_for(&self.inner).body.iter().map(|(l, p)| (self.inner.links()[*l].name.clone(), p.coords.into())).collect()
+        self.inner.cost_points().iter().map(|(l, p)| (self.inner.links()[*l].name.clone(), p.coords.into())).collect()
     }
 
     /// (lower, upper, velocity) limits per joint.

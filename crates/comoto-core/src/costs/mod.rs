@@ -23,7 +23,7 @@ pub use model::{BANDWIDTH, ConvexModel, Hinge, Norm};
 pub use nominal::Nominal;
 pub use path_length::PathLength;
 pub use smoothness::{JointVelocity, Smoothness};
-pub use visibility::{Visibility, VisibilityScale};
+pub use visibility::{Visibility, VisibilityScale, gaze_angle};
 
 use crate::trajectory::TrajectoryState;
 

@@ -45,16 +45,22 @@ impl Visibility {
 
     /// The angle at waypoint `t` and its gradient with respect to the end effector's position.
     fn angle(&self, t: usize, ee: &Vector3<f64>) -> (f64, Vector3<f64>) {
-        let (u, _) = unit_and_norm(&(self.target - self.head[t]));
-        let (v, length) = unit_and_norm(&(ee - self.head[t]));
-        let cos = u.dot(&v).clamp(-1.0, 1.0);
-        let angle = cos.acos();
-        let sin = angle.sin();
-        if sin < 1e-12 || length == 0.0 {
-            return (angle, Vector3::zeros());
-        }
-        (angle, -(u - v * cos) / (length * sin))
+        gaze_angle(&self.target, &self.head[t], ee)
     }
+}
+
+/// The angle (rad) between the gaze from `head` to `target` and the direction from `head` to
+/// `ee`, and its gradient with respect to `ee`; the cost's and the Vis metric's one definition.
+pub fn gaze_angle(target: &Vector3<f64>, head: &Vector3<f64>, ee: &Vector3<f64>) -> (f64, Vector3<f64>) {
+    let (u, _) = unit_and_norm(&(target - head));
+    let (v, length) = unit_and_norm(&(ee - head));
+    let cos = u.dot(&v).clamp(-1.0, 1.0);
+    let angle = cos.acos();
+    let sin = angle.sin();
+    if sin < 1e-12 || length == 0.0 {
+        return (angle, Vector3::zeros());
+    }
+    (angle, -(u - v * cos) / (length * sin))
 }
 
 impl Cost for Visibility {

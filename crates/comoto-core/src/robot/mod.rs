@@ -5,6 +5,7 @@
 //! are the movable joints on the path from the base link to the tip link, in that order. Links that
 //! hang off the chain by fixed joints move with it; joints off the chain are held at zero.
 
+mod cost_points;
 mod ik;
 mod kinematics;
 mod package;
