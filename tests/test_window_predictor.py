@@ -9,6 +9,7 @@ from sklearn.exceptions import NotFittedError
 
 import comoto
 from comoto.human import ConstantPosition, Motion, WindowPredictor, synthetic
+from comoto.human._window import _palm_speed
 
 CHI2_95 = chi2.ppf(0.95, 3)
 
@@ -36,13 +37,13 @@ def test_estimator_conventions(fitted):
     with pytest.raises(NotFittedError, match="call fit"):
         predictor.predict(np.zeros((100, 12)))
     again = WindowPredictor(random_state=0).fit(synthetic(60, seed=3))
-    observed = synthetic(1, seed=50)[0].frames[:80]
+    observed = synthetic(1, seed=50)[0].frames[:110]
     np.testing.assert_array_equal(again.predict(observed).covariances, fitted.predict(observed).covariances)
 
 
 def test_predictions_start_at_the_last_frame_and_are_positive_definite(fitted):
     motion = synthetic(1, seed=77)[0]
-    for end in (31, 60, 100, motion.n_frames):
+    for end in (100, 115, motion.n_frames):
         prediction = fitted.predict(motion.frames[:end], horizon=20, dt=0.1)
         assert prediction.means.shape == (20, 11, 3)
         np.testing.assert_allclose(prediction.means[0, :4], motion.joints[end - 1], atol=1e-12)
@@ -50,7 +51,7 @@ def test_predictions_start_at_the_last_frame_and_are_positive_definite(fitted):
 
 
 def test_other_time_steps_interpolate_the_learnt_grid(fitted):
-    frames = synthetic(1, seed=78)[0].frames[:90]
+    frames = synthetic(1, seed=78)[0].frames[:105]
     coarse, fine = fitted.predict(frames, horizon=20, dt=0.1), fitted.predict(frames, horizon=39, dt=0.05)
     np.testing.assert_allclose(fine.means[::2], coarse.means, atol=1e-12)
     np.testing.assert_allclose(fine.means[1], 0.5 * (coarse.means[0] + coarse.means[1]), atol=1e-12)
@@ -62,7 +63,7 @@ def test_other_time_steps_interpolate_the_learnt_grid(fitted):
 def test_from_any_moment_it_beats_holding_the_last_frame_while_the_arm_moves(training, fitted):
     reference = ConstantPosition().fit(training)
     test = synthetic(20, seed=99)
-    for end in (40, 70, 100):
+    for end in (100, 110, 120):
         window = np.mean([palm_fde(fitted, m, end) for m in test])
         held = np.mean([palm_fde(reference, m, end) for m in test])
         assert window < 0.8 * held, (end, window, held)
@@ -91,7 +92,7 @@ def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
     def coverage(predictor):
         inside = []
         for motion in synthetic(30, seed=123):
-            for end in range(40, motion.n_frames, 30):
+            for end in range(100, motion.n_frames, 10):
                 prediction = predictor.predict(motion.frames[:end], horizon=20, dt=0.1)
                 truth = motion.joints[np.minimum(end - 1 + 10 * np.arange(1, 20), motion.n_frames - 1)]
                 d = truth - prediction.means[1:, :4]
@@ -100,10 +101,24 @@ def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
 
     calibrated = WindowPredictor(random_state=0).fit(training)
     assert 0.90 <= coverage(calibrated) <= 0.99
-    assert calibrated.scales_[0] == 1.0 and np.all(calibrated.scales_ > 0)
-    # Uncalibrated, it is off by more: the scales are what brings it there.
-    raw = WindowPredictor(random_state=0, calibrate=False).fit(training)
-    assert abs(coverage(raw) - 0.95) > abs(coverage(calibrated) - 0.95)
+    # Per speed bin and horizon step; the present (step 0) is known exactly.
+    assert np.all(calibrated.scales_[:, 0] == 1.0) and np.all(calibrated.scales_ > 0)
+    assert np.all((calibrated.shrinkage_ >= 0) & (calibrated.shrinkage_ <= 1)) and np.all(calibrated.shrinkage_[:, 0] == 1.0)
+
+    # The shrinkage is the least-squares factor on the windows it was calibrated on: no other
+    # factor fits them better.
+    predictor = WindowPredictor(random_state=0, calibrate=False).fit(training[:45])
+    predictor._calibrate(training[45:])
+    states, futures = predictor._windows(training[45:])
+    mean, _ = predictor._predict_grid(states)
+    truth = futures.reshape(len(futures), -1, 4, 3)
+    bins = np.digitize(_palm_speed(states), predictor.speed_edges_)
+    step = 10
+    for b in range(len(predictor.speed_edges_) + 1):
+        shrunk, true = mean[bins == b, step], truth[bins == b, step - 1]
+        for factor in (0.9, 1.1):
+            if 0 < predictor.shrinkage_[b, step] * factor <= 1:
+                assert np.sum((true - shrunk) ** 2) <= np.sum((true - factor * shrunk) ** 2)
 
 
 def test_bad_input(fitted):
@@ -113,15 +128,15 @@ def test_bad_input(fitted):
         WindowPredictor().fit([Motion("short", np.zeros((20, 12)))])
     with pytest.raises(comoto.InputError, match="leaves no held-out or no training set"):
         WindowPredictor().fit(synthetic(2, seed=0))
-    with pytest.raises(comoto.InputError, match=r"observed: 20 frames, fewer than the 31 \(0.3 s\) a window needs"):
-        fitted.predict(np.zeros((20, 12)))
+    with pytest.raises(comoto.InputError, match=r"observed: 90 frames, fewer than the 100 \(1 s\) a window needs"):
+        fitted.predict(np.zeros((90, 12)))
     with pytest.raises(comoto.InputError, match=r"observed: expected shape \(n_frames, 12\)"):
-        fitted.predict(np.zeros((40, 9)))
-    frames = np.ones((40, 12))
+        fitted.predict(np.zeros((100, 9)))
+    frames = np.ones((100, 12))
     frames[-2, 3] = np.nan
     with pytest.raises(comoto.InputError, match="latest frames contain NaN"):
         fitted.predict(frames)
     with pytest.raises(comoto.InputError, match="dt: expected a positive number"):
-        fitted.predict(np.ones((40, 12)), dt=0.0)
+        fitted.predict(np.ones((100, 12)), dt=0.0)
     with pytest.raises(comoto.InputError, match="horizon: expected a positive integer"):
-        fitted.predict(np.ones((40, 12)), horizon=0)
+        fitted.predict(np.ones((100, 12)), horizon=0)

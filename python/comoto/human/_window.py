@@ -20,12 +20,23 @@ from ._skeleton import Skeleton
 
 #: Frames between the future samples it learns (0.1 s); other times are interpolated.
 GRID_FRAMES = 10
-#: Velocity lags (frames): displacements over the last 0.1 s and 0.3 s describe the state.
-LAGS = (10, 30)
+#: Lags (frames) of the displacements that describe the state: over the last 0.1 s and 0.3 s (the
+#: velocity), and over the last second, which tells an arm holding after a reach (it came from
+#: elsewhere) from one at rest before it; without it a held arm was predicted to reach again.
+LAGS = (10, 30, 99)
+#: Bins of the palm's displacement over 0.3 s (quantiles of the held-out windows') in which
+#: :meth:`WindowPredictor.fit` calibrates the means and the covariances.
+SPEED_BINS = 12
+
+
+def _palm_speed(states, lag=30):
+    """The palm's displacement over ``lag`` frames (one of :data:`LAGS`; m), per state."""
+    start = 9 + 12 * LAGS.index(lag) + 9
+    return np.linalg.norm(states[:, start:start + 3], axis=1)
 
 
 def _state(frames):
-    """The state at the last of ``frames`` (n >= 31, 12): elbow, wrist and palm from the
+    """The state at the last of ``frames`` (n >= 100, 12): elbow, wrist and palm from the
     shoulder, and every joint's displacement over each lag."""
     x = frames[-1]
     pose = (x.reshape(4, 3)[1:] - x[:3]).ravel()
@@ -44,15 +55,18 @@ class WindowPredictor(BaseEstimator):
     ongoing motion: at rest, reaching, holding or starting again, with no time index from the
     motion's start.
 
-    The state (pose relative to the shoulder and displacements over the last 0.1 and 0.3 s,
-    standardized and reduced by PCA) and the next ``max_horizon_s`` of displacements (on a 0.1 s
-    grid, reduced by PCA) are modelled jointly by a Gaussian mixture, fitted on windows ending
-    every ``window_step`` frames of the training motions; a prediction is the mixture's
+    The state (pose relative to the shoulder and displacements over the last 0.1 s, 0.3 s and
+    1 s, standardized and reduced by PCA) and the next ``max_horizon_s`` of displacements (on a
+    0.1 s grid, reduced by PCA) are modelled jointly by a Gaussian mixture, fitted on windows
+    ending every ``window_step`` frames of the training motions; a prediction is the mixture's
     conditional given the present state (exact mixture covariance), plus the PCA's residual
     covariance. With ``calibrate``, a model fitted on the other motions predicts the
-    ``calibration_fraction`` held out, and each horizon step's covariances are scaled so that 95 %
-    ellipsoids hold 95 % of those held-out positions (pooled over the arm joints); the scales then
-    apply to the model fitted on every motion.
+    ``calibration_fraction`` held out; in each of :data:`SPEED_BINS` bins of the palm's recent
+    speed and at each horizon step, the predicted displacements are shrunk by their least-squares
+    factor in [0, 1] (towards holding the last frame: the mixture's blend moves a holding arm more
+    than it moves), then the covariances scaled so that 95 % ellipsoids hold 95 % of those
+    held-out positions (pooled over the arm joints); both apply to the model fitted on every
+    motion.
 
     Parameters
     ----------
@@ -72,7 +86,7 @@ class WindowPredictor(BaseEstimator):
     skeleton : Skeleton, optional
         Extends the arm to the 11 body joints (and places it in the world).
     n_observed : int
-        Frames it is evaluated from by :func:`evaluate_predictor` (it needs only the last 31).
+        Frames it is evaluated from by :func:`evaluate_predictor` (it needs the last 100).
     random_state : int, RandomState or None
     """
 
@@ -114,7 +128,7 @@ class WindowPredictor(BaseEstimator):
             raise InputError(f"max_horizon_s: expected at least {GRID_FRAMES / RATE_HZ:g} s, got {self.max_horizon_s!r}")
         rng = check_random_state(self.random_state)
         self._seed = int(rng.randint(2**31 - 1))
-        self.scales_ = np.ones(self._n_steps + 1)
+        self.speed_edges_, self.shrinkage_, self.scales_ = np.array([]), np.ones((1, self._n_steps + 1)), np.ones((1, self._n_steps + 1))
         if self.calibrate:
             n_held = int(round(self.calibration_fraction * len(motions)))
             if not 1 <= n_held < len(motions) - 1:
@@ -122,7 +136,7 @@ class WindowPredictor(BaseEstimator):
             order = rng.permutation(len(motions))
             held, rest = [motions[i] for i in order[:n_held]], [motions[i] for i in order[n_held:]]
             self._fit_model(rest)
-            self.scales_ = self._calibration(held)
+            self._calibrate(held)
         self._fit_model(motions)
         self.n_features_in_ = 12
         return self
@@ -145,21 +159,34 @@ class WindowPredictor(BaseEstimator):
         residual = (futures - self.future_pca_.inverse_transform(self.future_pca_.transform(futures))).reshape(len(futures), -1, 4, 3)
         self.residual_covariances_ = np.einsum("ntja,ntjb->tjab", residual, residual) / len(futures)
 
-    def _calibration(self, motions):
-        """Per horizon step, the factor that brings the 95 % coverage of the held-out windows'
-        arm joints to 95 % (the squared Mahalanobis distances' 95th percentile over chi2's)."""
+    def _calibrate(self, motions):
+        """Calibrate on the held-out ``motions``, per bin of the palm's speed (over the longest
+        lag) and horizon step: the least-squares factor in [0, 1] on the predicted displacements
+        (towards holding the last frame, where the mixture's blend moves more than the arm does),
+        then the factor on the covariances that brings the 95 % coverage of the arm joints to
+        95 % (the squared Mahalanobis distances' 95th percentile over chi2's)."""
         states, futures = self._windows(motions)
+        mean, _ = self._predict_grid(states)  # neither shrunk nor scaled yet
+        truth = futures.reshape(len(futures), -1, 4, 3)
+        edges = np.quantile(_palm_speed(states), np.linspace(0, 1, SPEED_BINS + 1)[1:-1])
+        bins = np.digitize(_palm_speed(states), edges)
+        shrinkage, scales = np.ones((2, SPEED_BINS, self._n_steps + 1))
+        for b in range(SPEED_BINS):
+            predicted, true = mean[bins == b, 1:], truth[bins == b]
+            shrinkage[b, 1:] = np.clip(np.einsum("ntja,ntja->t", predicted, true) / np.einsum("ntja,ntja->t", predicted, predicted), 0.0, 1.0)
+        self.speed_edges_, self.shrinkage_, self.scales_ = edges, shrinkage, scales
         mean, covariance = self._predict_grid(states)
-        d = futures.reshape(len(futures), -1, 4, 3) - mean[:, 1:]
+        d = truth - mean[:, 1:]
         m2 = np.einsum("ntja,ntjab,ntjb->ntj", d, np.linalg.inv(covariance[:, 1:]), d)
-        pooled = m2.transpose(1, 0, 2).reshape(self._n_steps, -1)  # (steps, windows x joints)
-        return np.concatenate([[1.0], np.quantile(pooled, 0.95, axis=1) / CHI2_95])
+        for b in range(SPEED_BINS):
+            pooled = m2[bins == b].transpose(1, 0, 2).reshape(self._n_steps, -1)  # (steps, windows x joints)
+            self.scales_[b, 1:] = np.quantile(pooled, 0.95, axis=1) / CHI2_95
 
     # -- prediction ------------------------------------------------------------------------
 
     def _predict_grid(self, states):
         """Mean displacements ``(n, steps + 1, 4, 3)`` and covariances ``(n, steps + 1, 4, 3, 3)``
-        on the grid (step 0: now) for each state."""
+        on the grid (step 0: now) for each state, as calibrated."""
         m = self.mixture_
         # A state beyond all those learnt is taken at the nearest edge of their range: a
         # regression's linear term, extrapolated, would send the arm metres away.
@@ -169,17 +196,19 @@ class WindowPredictor(BaseEstimator):
         mean = self.future_pca_.inverse_transform(z_mean).reshape(len(states), self._n_steps, 4, 3)
         covariance = np.einsum("ptja,npq,qtjb->ntjab", basis, z_cov, basis) + self.residual_covariances_
         n = len(states)
+        bins = np.digitize(_palm_speed(states), self.speed_edges_)
         mean = np.concatenate([np.zeros((n, 1, 4, 3)), mean], axis=1)
-        covariance = np.concatenate([np.zeros((n, 1, 4, 3, 3)), covariance], axis=1) * self.scales_[None, :, None, None, None]
+        mean = mean * self.shrinkage_[bins][:, :, None, None]
+        covariance = np.concatenate([np.zeros((n, 1, 4, 3, 3)), covariance], axis=1) * self.scales_[bins][:, :, None, None, None]
         return mean, covariance + MIN_VARIANCE * np.eye(3)
 
     def predict(self, observed, horizon=20, dt=0.1):
         """The body's motion over ``horizon`` samples ``dt`` seconds apart from the last of the
-        ``observed`` frames (``(n, 12)`` with ``n >= 31``, or a Motion), as a
+        ``observed`` frames (``(n, 12)`` with ``n >= 100``, or a Motion), as a
         :class:`comoto.HumanPrediction` of the 11 joints."""
         if not hasattr(self, "mixture_"):
             raise NotFittedError("This WindowPredictor is not fitted yet: call fit(motions) first.")
-        frames = observed_frames(observed, self.min_frames, f"the {self.min_frames} (0.3 s) a window needs", used=self.min_frames)
+        frames = observed_frames(observed, self.min_frames, f"the {self.min_frames} (1 s) a window needs", used=self.min_frames)
         if not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise InputError(f"horizon: expected a positive integer, got {horizon!r}")
         if not (isinstance(dt, (int, float, np.integer, np.floating)) and np.isfinite(dt) and dt > 0):
