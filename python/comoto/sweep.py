@@ -1,8 +1,9 @@
 """Pareto fronts (``comoto sweep``): each approach's main setting
-(:meth:`~comoto.experiment.Experiment.swept_settings`) over a grid of factors, on every person of every scenario; per scenario, each approach's front of
-mean minimum separation against mean deviation from the nominal, and which fronts dominate which.
-This is the fair form of "which approach keeps people safer for the same detour": one setting per
-approach cannot tell a better method from a different trade-off."""
+(:meth:`~comoto.experiment.Experiment.swept_settings`) over a grid of factors, on every person of
+every scenario; per scenario, each approach's front of mean minimum separation (and Dst) against
+mean deviation from the nominal, and which fronts dominate which. This is the fair form of "which
+approach keeps people safer for the same detour": one setting per approach cannot tell a better
+method from a different trade-off."""
 
 import json
 import os
