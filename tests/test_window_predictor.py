@@ -9,7 +9,6 @@ from sklearn.exceptions import NotFittedError
 
 import comoto
 from comoto.human import ConstantPosition, Motion, WindowPredictor, synthetic
-from comoto.human._window import _palm_speed
 
 CHI2_95 = chi2.ppf(0.95, 3)
 
@@ -109,10 +108,10 @@ def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
     # factor fits them better.
     predictor = WindowPredictor(random_state=0, calibrate=False).fit(training[:45])
     predictor._calibrate(training[45:])
-    states, futures = predictor._windows(training[45:])
-    mean, _ = predictor._predict_grid(states)
+    states, speeds, futures = predictor._windows(training[45:])
+    mean, _ = predictor._predict_grid(states, speeds)
     truth = futures.reshape(len(futures), -1, 4, 3)
-    bins = np.digitize(_palm_speed(states), predictor.speed_edges_)
+    bins = np.digitize(speeds, predictor.speed_edges_)
     step = 10
     for b in range(len(predictor.speed_edges_) + 1):
         shrunk, true = mean[bins == b, step], truth[bins == b, step - 1]

@@ -20,27 +20,21 @@ from ._skeleton import Skeleton
 
 #: Frames between the future samples it learns (0.1 s); other times are interpolated.
 GRID_FRAMES = 10
-#: Lags (frames) of the displacements that describe the state: over the last 0.1 s and 0.3 s (the
-#: velocity), and over the last second, which tells an arm holding after a reach (it came from
-#: elsewhere) from one at rest before it; without it a held arm was predicted to reach again.
-LAGS = (10, 30, 99)
-#: Bins of the palm's displacement over 0.3 s (quantiles of the held-out windows') in which
-#: :meth:`WindowPredictor.fit` calibrates the means and the covariances.
-SPEED_BINS = 12
+#: The palm's displacement over this many frames (0.3 s) sorts windows into the calibration's bins.
+SPEED_LAG = 30
 
 
-def _palm_speed(states, lag=30):
-    """The palm's displacement over ``lag`` frames (one of :data:`LAGS`; m), per state."""
-    start = 9 + 12 * LAGS.index(lag) + 9
-    return np.linalg.norm(states[:, start:start + 3], axis=1)
+def _speed(frames):
+    """The palm's displacement (m) over the last :data:`SPEED_LAG` frames of ``frames``."""
+    return float(np.linalg.norm(frames[-1, 9:12] - frames[-1 - SPEED_LAG, 9:12]))
 
 
-def _state(frames):
-    """The state at the last of ``frames`` (n >= 100, 12): elbow, wrist and palm from the
-    shoulder, and every joint's displacement over each lag."""
+def _state(frames, lags):
+    """The state at the last of ``frames`` (more than ``max(lags)``, 12): elbow, wrist and palm
+    from the shoulder, and every joint's displacement over each lag."""
     x = frames[-1]
     pose = (x.reshape(4, 3)[1:] - x[:3]).ravel()
-    return np.concatenate([pose, *(x - frames[-1 - lag] for lag in LAGS)])
+    return np.concatenate([pose, *(x - frames[-1 - lag] for lag in lags)])
 
 
 def _future(frames, end, n_steps):
@@ -55,14 +49,14 @@ class WindowPredictor(BaseEstimator):
     ongoing motion: at rest, reaching, holding or starting again, with no time index from the
     motion's start.
 
-    The state (pose relative to the shoulder and displacements over the last 0.1 s, 0.3 s and
-    1 s, standardized and reduced by PCA) and the next ``max_horizon_s`` of displacements (on a
+    The state (pose relative to the shoulder and displacements over the ``lags``, standardized
+    and reduced by PCA) and the next ``max_horizon_s`` of displacements (on a
     0.1 s grid, reduced by PCA) are modelled jointly by a Gaussian mixture, fitted on windows
     ending every ``window_step`` frames of the training motions; a prediction is the mixture's
     conditional given the present state (exact mixture covariance), plus the PCA's residual
     covariance. With ``calibrate``, a model fitted on the other motions predicts the
-    ``calibration_fraction`` held out; in each of :data:`SPEED_BINS` bins of the palm's recent
-    speed and at each horizon step, the predicted displacements are shrunk by their least-squares
+    ``calibration_fraction`` held out; in each of ``speed_bins`` bins of the palm's displacement
+    over the last 0.3 s (quantiles of the held-out windows') and at each horizon step, the predicted displacements are shrunk by their least-squares
     factor in [0, 1] (towards holding the last frame: the mixture's blend moves a holding arm more
     than it moves), then the covariances scaled so that 95 % ellipsoids hold 95 % of those
     held-out positions (pooled over the arm joints); both apply to the model fitted on every
@@ -70,6 +64,13 @@ class WindowPredictor(BaseEstimator):
 
     Parameters
     ----------
+    lags : tuple of int
+        Frames over which displacements describe the state: 0.1 s and 0.3 s (the velocity), and
+        0.99 s, which tells an arm holding after a reach (it came from elsewhere) from one at rest
+        before it; without it a held arm was predicted to reach again. A prediction needs one
+        frame more than the longest.
+    speed_bins : int
+        Bins of the calibration.
     n_components : int
         Components of the mixture.
     n_state_components, n_future_components : int
@@ -86,12 +87,14 @@ class WindowPredictor(BaseEstimator):
     skeleton : Skeleton, optional
         Extends the arm to the 11 body joints (and places it in the world).
     n_observed : int
-        Frames it is evaluated from by :func:`evaluate_predictor` (it needs the last 100).
+        Frames it is evaluated from by :func:`evaluate_predictor` (it needs :attr:`min_frames`).
     random_state : int, RandomState or None
     """
 
-    def __init__(self, n_components=12, n_state_components=8, n_future_components=6, max_horizon_s=2.0, window_step=5, calibrate=True,
+    def __init__(self, lags=(10, 30, 99), speed_bins=12, n_components=12, n_state_components=8, n_future_components=6, max_horizon_s=2.0, window_step=5, calibrate=True,
                  calibration_fraction=0.25, reg_covar=1e-6, skeleton=None, n_observed=100, random_state=None):
+        self.lags = lags
+        self.speed_bins = speed_bins
         self.n_components = n_components
         self.n_state_components = n_state_components
         self.n_future_components = n_future_components
@@ -106,8 +109,8 @@ class WindowPredictor(BaseEstimator):
 
     @property
     def min_frames(self):
-        """Frames a prediction needs: the longest velocity lag and the present one."""
-        return max(LAGS) + 1
+        """Frames a prediction needs: the longest lag's and the present one."""
+        return max(*self.lags, SPEED_LAG) + 1
 
     @property
     def _n_steps(self):
@@ -142,13 +145,15 @@ class WindowPredictor(BaseEstimator):
         return self
 
     def _windows(self, motions):
+        """The states, palm speeds and futures of windows ending every ``window_step`` frames."""
         ends = [(m, e) for m in motions for e in range(self.min_frames, m.n_frames + 1, self.window_step)]
-        states = np.array([_state(m.frames[:e]) for m, e in ends])
+        states = np.array([_state(m.frames[:e], self.lags) for m, e in ends])
+        speeds = np.array([_speed(m.frames[:e]) for m, e in ends])
         futures = np.array([_future(m.frames, e, self._n_steps) for m, e in ends])
-        return states, futures
+        return states, speeds, futures
 
     def _fit_model(self, motions):
-        states, futures = self._windows(motions)
+        states, _, futures = self._windows(motions)
         self.state_pca_ = make_pipeline(StandardScaler(), PCA(self.n_state_components, random_state=self._seed)).fit(states)
         self.future_pca_ = PCA(self.n_future_components, random_state=self._seed).fit(futures)
         z_state = self.state_pca_.transform(states)
@@ -160,33 +165,32 @@ class WindowPredictor(BaseEstimator):
         self.residual_covariances_ = np.einsum("ntja,ntjb->tjab", residual, residual) / len(futures)
 
     def _calibrate(self, motions):
-        """Calibrate on the held-out ``motions``, per bin of the palm's speed (over the longest
-        lag) and horizon step: the least-squares factor in [0, 1] on the predicted displacements
+        """Calibrate on the held-out ``motions``, per bin of the palm's speed and horizon step: the least-squares factor in [0, 1] on the predicted displacements
         (towards holding the last frame, where the mixture's blend moves more than the arm does),
         then the factor on the covariances that brings the 95 % coverage of the arm joints to
         95 % (the squared Mahalanobis distances' 95th percentile over chi2's)."""
-        states, futures = self._windows(motions)
-        mean, _ = self._predict_grid(states)  # neither shrunk nor scaled yet
+        states, speeds, futures = self._windows(motions)
+        mean, _ = self._predict_grid(states, speeds)  # neither shrunk nor scaled yet
         truth = futures.reshape(len(futures), -1, 4, 3)
-        edges = np.quantile(_palm_speed(states), np.linspace(0, 1, SPEED_BINS + 1)[1:-1])
-        bins = np.digitize(_palm_speed(states), edges)
-        shrinkage, scales = np.ones((2, SPEED_BINS, self._n_steps + 1))
-        for b in range(SPEED_BINS):
+        edges = np.quantile(speeds, np.linspace(0, 1, self.speed_bins + 1)[1:-1])
+        bins = np.digitize(speeds, edges)
+        shrinkage, scales = np.ones((2, self.speed_bins, self._n_steps + 1))
+        for b in range(self.speed_bins):
             predicted, true = mean[bins == b, 1:], truth[bins == b]
             shrinkage[b, 1:] = np.clip(np.einsum("ntja,ntja->t", predicted, true) / np.einsum("ntja,ntja->t", predicted, predicted), 0.0, 1.0)
         self.speed_edges_, self.shrinkage_, self.scales_ = edges, shrinkage, scales
-        mean, covariance = self._predict_grid(states)
+        mean, covariance = self._predict_grid(states, speeds)
         d = truth - mean[:, 1:]
         m2 = np.einsum("ntja,ntjab,ntjb->ntj", d, np.linalg.inv(covariance[:, 1:]), d)
-        for b in range(SPEED_BINS):
+        for b in range(self.speed_bins):
             pooled = m2[bins == b].transpose(1, 0, 2).reshape(self._n_steps, -1)  # (steps, windows x joints)
             self.scales_[b, 1:] = np.quantile(pooled, 0.95, axis=1) / CHI2_95
 
     # -- prediction ------------------------------------------------------------------------
 
-    def _predict_grid(self, states):
+    def _predict_grid(self, states, speeds):
         """Mean displacements ``(n, steps + 1, 4, 3)`` and covariances ``(n, steps + 1, 4, 3, 3)``
-        on the grid (step 0: now) for each state, as calibrated."""
+        on the grid (step 0: now) for each state and palm speed, as calibrated."""
         m = self.mixture_
         # A state beyond all those learnt is taken at the nearest edge of their range: a
         # regression's linear term, extrapolated, would send the arm metres away.
@@ -196,7 +200,7 @@ class WindowPredictor(BaseEstimator):
         mean = self.future_pca_.inverse_transform(z_mean).reshape(len(states), self._n_steps, 4, 3)
         covariance = np.einsum("ptja,npq,qtjb->ntjab", basis, z_cov, basis) + self.residual_covariances_
         n = len(states)
-        bins = np.digitize(_palm_speed(states), self.speed_edges_)
+        bins = np.digitize(speeds, self.speed_edges_)
         mean = np.concatenate([np.zeros((n, 1, 4, 3)), mean], axis=1)
         mean = mean * self.shrinkage_[bins][:, :, None, None]
         covariance = np.concatenate([np.zeros((n, 1, 4, 3, 3)), covariance], axis=1) * self.scales_[bins][:, :, None, None, None]
@@ -204,16 +208,17 @@ class WindowPredictor(BaseEstimator):
 
     def predict(self, observed, horizon=20, dt=0.1):
         """The body's motion over ``horizon`` samples ``dt`` seconds apart from the last of the
-        ``observed`` frames (``(n, 12)`` with ``n >= 100``, or a Motion), as a
+        ``observed`` frames (``(n, 12)`` with ``n >=`` :attr:`min_frames`, 100 by default, or a
+        Motion), as a
         :class:`comoto.HumanPrediction` of the 11 joints."""
         if not hasattr(self, "mixture_"):
             raise NotFittedError("This WindowPredictor is not fitted yet: call fit(motions) first.")
-        frames = observed_frames(observed, self.min_frames, f"the {self.min_frames} (1 s) a window needs", used=self.min_frames)
+        frames = observed_frames(observed, self.min_frames, f"the {self.min_frames} ({self.min_frames / RATE_HZ:g} s) a window needs", used=self.min_frames)
         if not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise InputError(f"horizon: expected a positive integer, got {horizon!r}")
         if not (isinstance(dt, (int, float, np.integer, np.floating)) and np.isfinite(dt) and dt > 0):
             raise InputError(f"dt: expected a positive number of seconds, got {dt!r}")
-        mean, covariance = self._predict_grid(_state(frames)[None])
+        mean, covariance = self._predict_grid(_state(frames, self.lags)[None], np.array([_speed(frames)]))
         # Linear in time between grid samples, the last held past the horizon learnt.
         position = np.minimum(np.arange(horizon) * dt * RATE_HZ / GRID_FRAMES, self._n_steps)
         below = np.minimum(np.floor(position).astype(int), self._n_steps - 1)
