@@ -67,8 +67,7 @@ class WindowPredictor(BaseEstimator):
     lags : tuple of int
         Frames over which displacements describe the state: 0.1 s and 0.3 s (the velocity), and
         0.99 s, which tells an arm holding after a reach (it came from elsewhere) from one at rest
-        before it; without it a held arm was predicted to reach again. A prediction needs one
-        frame more than the longest.
+        before it. Training windows start and a prediction needs one frame more than the longest.
     speed_bins : int
         Bins of the calibration.
     n_components : int
