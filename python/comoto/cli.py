@@ -181,6 +181,8 @@ def _experiment(args, scenarios, keep=False, closed_loop=False, clearance=None):
 
 
 def _scenarios(args, closed_loop=False):
+    """The scenarios of ``--scenario`` (by default the paper's, and with the closed loop the
+    changing ones), with ``--limits`` if given."""
     from .scenarios import changing_scenarios, paper_scenarios
 
     scenarios = [_scenario(s) for s in args.scenario] if args.scenario else paper_scenarios() + (changing_scenarios() if closed_loop else [])

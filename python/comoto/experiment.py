@@ -32,9 +32,9 @@ EXECUTIONS = ("mujoco", "kinematic")
 N_OBSERVED = 100
 TEST_TRAJECTORIES = (120, 124, 144, 204, 240)
 
-#: The approaches ``comoto sweep`` varies: a trial's ``factor`` scales the setting of each that
-#: :meth:`Experiment.swept_settings` names.
-SWEPT = ("comoto", "dist-vis", "legible", "speed-adjusted")
+#: What ``comoto sweep`` varies: the weight term of each planning approach that a trial's
+#: ``factor`` scales, and Speed-Adjusted's stop and slow distances (None: no weight).
+SWEPT = {"comoto": "distance", "dist-vis": "distance", "legible": "path_length", "speed-adjusted": None}
 
 #: Weight profiles (ALGORITHMS.md 12): the authors' weights with the authors' legibility form, and
 #: comoto's default (Dragan's normalized legibility).
@@ -183,11 +183,15 @@ class Experiment:
             }
         return self._planners[limits]
 
+    def approach_weights(self):
+        """The weights each planning approach plans with at factor 1."""
+        return {"comoto": self.weights, "legible": baselines.LEGIBLE_WEIGHTS, "dist-vis": baselines.DIST_VIS_WEIGHTS}
+
     def swept_settings(self):
-        """What a sweep's factor scales, per approach, with the value at factor 1."""
-        return {"comoto": f"distance weight {self.weights.distance:g}", "dist-vis": f"distance weight {baselines.DIST_VIS_WEIGHTS.distance:g}",
-                "legible": f"path-length weight {baselines.LEGIBLE_WEIGHTS.path_length:g}",
-                "speed-adjusted": f"stop and slow distances {baselines.D_STOP:g}, {baselines.D_SLOW:g} m"}
+        """What a sweep's factor scales, per approach (:data:`SWEPT`), with the value at factor 1."""
+        weights = self.approach_weights()
+        settings = {a: f"{term.replace('_', '-')} weight {getattr(weights[a], term):g}" for a, term in SWEPT.items() if term}
+        return {**settings, "speed-adjusted": f"stop and slow distances {baselines.D_STOP:g}, {baselines.D_SLOW:g} m"}
 
     @property
     def planner(self):
@@ -245,16 +249,14 @@ class Experiment:
         # Speed-Adjusted plans nothing beyond the nominal: its speed law runs while it moves.
         results = {"nominal": nominal, "speed-adjusted": nominal}
 
-        def plan(planner, h, w, swept):
-            w = dataclasses.replace(w, **{swept: getattr(w, swept) * factor})
-            return planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
-
         approaches = scenario.approaches if approaches is None else approaches
-        for name, run in (("comoto", lambda: plan(planners["comoto"], human, self.weights, "distance")),
-                          ("legible", lambda: plan(planners["comoto"], human, baselines.LEGIBLE_WEIGHTS, "path_length")),
-                          ("dist-vis", lambda: plan(planners["dist-vis"], baselines.frozen(human), baselines.DIST_VIS_WEIGHTS, "distance"))):
+        # Legible plans with CoMOTO's planner; Dist+Vis against the person frozen where last seen.
+        planned = {"comoto": (planners["comoto"], human), "legible": (planners["comoto"], human), "dist-vis": (planners["dist-vis"], baselines.frozen(human))}
+        for name, w in self.approach_weights().items():
             if name in approaches:
-                results[name] = run()
+                planner, h = planned[name]
+                w = dataclasses.replace(w, **{SWEPT[name]: getattr(w, SWEPT[name]) * factor})
+                results[name] = planner.plan(start, goal, h, nominal=nominal, target_object=target, candidate_goals=ee_goals, weights=w)
         n_run = int(round(RUN_S * metrics.HUMAN_HZ)) + 1
         ground_truth = metrics.pad_human(truth[N_OBSERVED - 1:], n=n_run)
         tracker_origin = scenario.to_base(np.asarray(spec.world_offset, dtype=float))

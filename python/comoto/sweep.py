@@ -84,10 +84,11 @@ def run(experiment, scenarios, out_dir, n_points=5, jobs=1, scheduler=None, resu
     failures = {}
     document = {"config": config, "trials": [], "failures": []}
 
+    order = {_key(s.name, h.trajectory, f): i for i, (s, h, f, _) in enumerate(everything)}
+
     def save():
-        order = {_key(s.name, h.trajectory, f): i for i, (s, h, f, _) in enumerate(everything)}
-        document["trials"] = sorted(done.values(), key=lambda t: order[_key(t["scenario"], t["human"], t["factor"])])
-        document["failures"] = sorted(failures.values(), key=lambda t: order[_key(t["scenario"], t["human"], t["factor"])])
+        for name, records in (("trials", done), ("failures", failures)):
+            document[name] = sorted(records.values(), key=lambda t: order[_key(t["scenario"], t["human"], t["factor"])])
         _write(path, document)
 
     if done:

@@ -56,11 +56,11 @@ class WindowPredictor(BaseEstimator):
     conditional given the present state (exact mixture covariance), plus the PCA's residual
     covariance. With ``calibrate``, a model fitted on the other motions predicts the
     ``calibration_fraction`` held out; in each of ``speed_bins`` bins of the palm's displacement
-    over the last 0.3 s (quantiles of the held-out windows') and at each horizon step, the predicted displacements are shrunk by their least-squares
-    factor in [0, 1] (towards holding the last frame: the mixture's blend moves a holding arm more
-    than it moves), then the covariances scaled so that 95 % ellipsoids hold 95 % of those
-    held-out positions (pooled over the arm joints); both apply to the model fitted on every
-    motion.
+    over the last 0.3 s (quantiles of the held-out windows') and at each horizon step, the
+    predicted displacements are shrunk by their least-squares factor in [0, 1] (towards holding
+    the last frame: the mixture's blend moves a holding arm more than it moves), then the
+    covariances scaled so that 95 % ellipsoids hold 95 % of those held-out positions (pooled over
+    the arm joints); both apply to the model fitted on every motion.
 
     Parameters
     ----------
@@ -90,8 +90,8 @@ class WindowPredictor(BaseEstimator):
     random_state : int, RandomState or None
     """
 
-    def __init__(self, lags=(10, 30, 99), speed_bins=12, n_components=12, n_state_components=8, n_future_components=6, max_horizon_s=2.0, window_step=5, calibrate=True,
-                 calibration_fraction=0.25, reg_covar=1e-6, skeleton=None, n_observed=100, random_state=None):
+    def __init__(self, lags=(10, 30, 99), speed_bins=12, n_components=12, n_state_components=8, n_future_components=6, max_horizon_s=2.0,
+                 window_step=5, calibrate=True, calibration_fraction=0.25, reg_covar=1e-6, skeleton=None, n_observed=100, random_state=None):
         self.lags = lags
         self.speed_bins = speed_bins
         self.n_components = n_components
