@@ -194,7 +194,7 @@ fn limits_feasible(problem: &Problem, dt_s: f64, qp_max_iter: u32) -> bool {
     let mut qp = Qp::new(&timed, qp_max_iter);
     qp.guard_all();
     let model = ConvexModel::new(timed.robot().dof(), n);
-    matches!(qp.solve(&timed, &model, &timed.straight_line(), 1.0), QpOutcome::Step(_))
+    matches!(qp.solve(&model, &timed.straight_line(), 1.0), QpOutcome::Step(_))
 }
 
 /// The shortest duration (s) of a motion of `problem`'s waypoints that keeps its limits, to 0.1 %,
@@ -250,7 +250,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     if spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits()).is_some() {
         let mut projection = Qp::new(problem, settings.qp_max_iter);
         projection.guard_all();
-        match projection.solve(problem, &model, &x, 1.0) {
+        match projection.solve(&model, &x, 1.0) {
             QpOutcome::Step(step) => x.iter_mut().zip(&step).for_each(|(a, d)| *a += d),
             QpOutcome::Failed(_) => {
                 let duration = (n - 1) as f64 * problem.dt_s();
@@ -314,7 +314,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                     break 'penalty;
                 }
                 let clock = Instant::now();
-                let outcome = qp.solve(problem, &model, &x, trust);
+                let outcome = qp.solve(&model, &x, trust);
                 timings.qp_s += clock.elapsed().as_secs_f64();
                 qp_solves += 1;
                 let step = match outcome {

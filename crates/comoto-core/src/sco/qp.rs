@@ -9,16 +9,17 @@
 //! no rows near their bounds it needs one or two.
 //!
 //! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
-//! points of every segment, linear in the waypoints. Position limits are rows only at the knots
-//! within reach of one ([`GUARD`] trust sizes), or that a step has pushed past one; once guarded,
-//! a knot stays so for the rest of the solve, which keeps the pattern.
+//! points of every segment, linear in the waypoints: each side of each is a [`LimitRow`], built
+//! once per problem. Position limits are rows only at the knots within reach of one ([`GUARD`]
+//! trust sizes), or that a step has pushed past one; once guarded, a knot stays so for the rest
+//! of the solve, which keeps the pattern.
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about a third of a
 //! subproblem at T = 20. Each thread keeps the last solver it built ([`SPARE`]), so the next solve
 //! of the same structure, such as a receding horizon's next step, starts by updating its values.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
-//! slack per hinge and one per norm. Rows, in cone order: the position limits of guarded knots,
+//! slack per hinge and one per norm. Rows, in cone order: the guarded position limits, the
 //! velocity and acceleration limits, hinges (`a' delta - s <= -c`, `-s <= 0`), then a
 //! second-order cone `(s, c + J delta)` per norm.
 
@@ -128,6 +129,30 @@ pub(crate) enum QpOutcome {
 const POSITION_MARGIN: f64 = 1e-5;
 const RATE_MARGIN: f64 = 1e-5;
 
+/// The group of the rate limits, always rows. Guarding them like positions took more
+/// subproblems, re-solves and solver rebuilds than the rows saved (suite median 8.0 -> 8.8 ms,
+/// T = 100 80 -> 171 ms, guarded at a tenth of the limit): Clarabel needs 8 to 9 interior-point
+/// iterations even with a handful of rows.
+const RATES: usize = usize::MAX;
+
+/// One side of a limit, `offset + form . x <= bound`, for a form in the waypoints (trajectory
+/// indices, fixed waypoints included).
+struct LimitRow {
+    form: Vec<(usize, f64)>,
+    offset: f64,
+    bound: f64,
+    /// The rows guarded together: the position limits of one knot's joint (its free index), or
+    /// [`RATES`].
+    group: usize,
+}
+
+impl LimitRow {
+    /// How far `x` is inside the bound (negative past it).
+    fn slack(&self, x: &[f64]) -> f64 {
+        self.bound - self.offset - self.form.iter().map(|&(i, c)| c * x[i]).sum::<f64>()
+    }
+}
+
 /// The reusable subproblem of a [`Problem`].
 pub(crate) struct Qp {
     dof: usize,
@@ -141,7 +166,9 @@ pub(crate) struct Qp {
     patterns: Option<(Pattern, Pattern)>,
     solver: Option<DefaultSolver<f64>>,
     settings: DefaultSettings<f64>,
-    /// Free knots whose position limits are rows.
+    /// Every limit of the problem, each side its own row.
+    limits: Vec<LimitRow>,
+    /// Free knots whose position limits are rows of the subproblem.
     guarded: Vec<bool>,
 }
 
@@ -175,7 +202,10 @@ impl Qp {
             .build()
             .expect("valid Clarabel settings");
         let n_free = (n_timesteps - 2) * dof;
+        let limits = limit_rows(problem);
         Self {
+            guarded: vec![false; n_free],
+            limits,
             dof,
             n_timesteps,
             n_free,
@@ -187,7 +217,6 @@ impl Qp {
             patterns: None,
             solver: None,
             settings,
-            guarded: vec![false; n_free],
         }
     }
 
@@ -196,61 +225,25 @@ impl Qp {
         self.guarded.fill(true);
     }
 
-    /// Column of the step of trajectory index `i`, or `None` at the fixed waypoints.
-    fn column(&self, i: usize) -> Option<usize> {
-        let t = i / self.dof;
-        (t > 0 && t + 1 < self.n_timesteps).then(|| i - self.dof)
-    }
-
-    /// The three positions a knot's limits bound, as multiples of its velocity times the time
-    /// step added to its position: the waypoint and the inner control points of the segments on
-    /// either side.
-    fn knot_points(&self) -> [f64; 3] {
-        let [after, before] = spline::position_controls(1.0);
-        [0.0, before[3], after[2]]
-    }
-
-    /// A segment form of joint `j` between waypoints `k` and `k + 1` as a form in the waypoints
-    /// (trajectory indices) plus a constant, the knot velocities expanded.
-    fn waypoint_form(&self, problem: &Problem, form: spline::SegmentForm, k: usize, j: usize) -> (Vec<(usize, f64)>, f64) {
-        let (a, b) = (k * self.dof + j, (k + 1) * self.dof + j);
-        let (mut out, mut offset) = (vec![(a, form[0]), (b, form[1])], 0.0);
-        for (knot, coefficient) in [(k, form[2]), (k + 1, form[3])] {
-            let (terms, constant) = spline::knot_velocity(self.dof, self.n_timesteps, problem.dt_s(), problem.start_velocity(), knot, j);
-            out.extend(terms.into_iter().map(|(i, c)| (i, coefficient * c)));
-            offset += coefficient * constant;
-        }
-        (out, offset)
-    }
-
     /// Minimizes `model` plus the proximal term of trust size `trust` over steps from `x` that
     /// respect the problem's limits.
-    pub fn solve(&mut self, problem: &Problem, model: &ConvexModel, x: &[f64], trust: f64) -> QpOutcome {
-        let (dof, dt) = (self.dof, problem.dt_s());
-        let limits = problem.limits();
-        let points = self.knot_points();
-        let velocities = spline::knot_velocities(x, dof, dt, problem.start_velocity());
-        let near = |j: usize, q: f64, v: f64, reach: f64| {
-            points.iter().any(|c| {
-                let p = q + c * dt * v;
-                limits.upper[j] - p < reach || p - limits.lower[j] < reach
-            })
-        };
-        for i in 0..self.n_free {
-            self.guarded[i] |= near(i % dof, x[dof + i], velocities[dof + i], GUARD * trust);
+    pub fn solve(&mut self, model: &ConvexModel, x: &[f64], trust: f64) -> QpOutcome {
+        for row in &self.limits {
+            if row.group != RATES && row.slack(x) < GUARD * trust {
+                self.guarded[row.group] = true;
+            }
         }
         loop {
-            let step = match self.solve_guarded(problem, model, x, trust) {
+            let step = match self.solve_guarded(model, x, trust) {
                 Ok(step) => step,
                 Err(status) => return QpOutcome::Failed(status),
             };
-            // An unguarded knot pushed past a limit is guarded and the step solved again.
+            // An unguarded limit that the step breaks is guarded and the step solved again.
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
-            let next_velocities = spline::knot_velocities(&next, dof, dt, problem.start_velocity());
             let mut overshoot = false;
-            for i in 0..self.n_free {
-                if !self.guarded[i] && near(i % dof, next[dof + i], next_velocities[dof + i], 0.0) {
-                    self.guarded[i] = true;
+            for row in &self.limits {
+                if row.group != RATES && !self.guarded[row.group] && row.slack(&next) < 0.0 {
+                    self.guarded[row.group] = true;
                     overshoot = true;
                 }
             }
@@ -260,8 +253,8 @@ impl Qp {
         }
     }
 
-    fn solve_guarded(&mut self, problem: &Problem, model: &ConvexModel, x: &[f64], trust: f64) -> Result<Vec<f64>, SolverStatus> {
-        self.assemble(problem, model, x, trust);
+    fn solve_guarded(&mut self, model: &ConvexModel, x: &[f64], trust: f64) -> Result<Vec<f64>, SolverStatus> {
+        self.assemble(model, x, trust);
         let n_vars = self.q.len();
         let m = self.b.len();
         // Terms may come and go between iterations (collision pairs near enough to matter): the
@@ -308,28 +301,10 @@ impl Qp {
         }
     }
 
-    /// Adds the rows `lower <= offset + form . (x + delta) <= upper` for a form in the waypoints,
-    /// leaving out an infinite side.
-    fn push_bounds(&mut self, row: &mut usize, (form, offset): &(Vec<(usize, f64)>, f64), x: &[f64], lower: f64, upper: f64) {
-        let constant: f64 = offset + form.iter().map(|&(i, c)| c * x[i]).sum::<f64>();
-        for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
-            if bound.is_finite() {
-                for &(i, coefficient) in form {
-                    if let Some(c) = self.column(i) {
-                        self.a.push(*row, c, sign * coefficient);
-                    }
-                }
-                self.b.push(bound - sign * constant);
-                *row += 1;
-            }
-        }
-    }
-
-    fn assemble(&mut self, problem: &Problem, model: &ConvexModel, x: &[f64], trust: f64) {
-        let (dof, n, dt) = (self.dof, self.n_timesteps, problem.dt_s());
+    fn assemble(&mut self, model: &ConvexModel, x: &[f64], trust: f64) {
+        let (dof, n) = (self.dof, self.n_timesteps);
         let n_free = self.n_free;
         let n_hinges = model.hinges.len();
-        let limits = problem.limits();
         self.p.clear();
         self.a.clear();
         self.q.clear();
@@ -365,43 +340,19 @@ impl Qp {
         self.q.extend(model.norms.iter().map(|s| s.weight));
 
         let mut row = 0;
-        let [after, before] = spline::position_controls(dt);
-        let guarded: Vec<usize> = (0..n_free).filter(|&i| self.guarded[i]).collect();
-        for i in guarded {
-            let (t, j) = (i / dof + 1, i % dof);
-            let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
-            for form in [(vec![(t * dof + j, 1.0)], 0.0), self.waypoint_form(problem, before, t - 1, j), self.waypoint_form(problem, after, t, j)] {
-                self.push_bounds(&mut row, &form, x, lower, upper);
-            }
-        }
-        if let Some(v) = &limits.velocity {
-            for t in 1..n - 1 {
-                for (j, v_max) in v.iter().enumerate() {
-                    let bound = v_max * (1.0 - RATE_MARGIN);
-                    self.push_bounds(&mut row, &spline::knot_velocity(dof, n, dt, problem.start_velocity(), t, j), x, -bound, bound);
+        for limit in self.limits.iter().filter(|row| row.group == RATES || self.guarded[row.group]) {
+            for &(i, coefficient) in &limit.form {
+                if let Some(c) = column(dof, n, i) {
+                    self.a.push(row, c, coefficient);
                 }
             }
-            for k in 0..n - 1 {
-                for (j, v_max) in v.iter().enumerate() {
-                    let bound = v_max * (1.0 - RATE_MARGIN);
-                    self.push_bounds(&mut row, &self.waypoint_form(problem, spline::velocity_control(dt), k, j), x, -bound, bound);
-                }
-            }
-        }
-        if let Some(a) = &limits.acceleration {
-            for k in 0..n - 1 {
-                for (j, a_max) in a.iter().enumerate() {
-                    for form in spline::acceleration_ends(dt) {
-                        let bound = a_max * (1.0 - RATE_MARGIN);
-                        self.push_bounds(&mut row, &self.waypoint_form(problem, form, k, j), x, -bound, bound);
-                    }
-                }
-            }
+            self.b.push(limit.slack(x));
+            row += 1;
         }
         for (k, h) in model.hinges.iter().enumerate() {
             let slack = n_free + k;
             for &(i, coefficient) in &h.entries {
-                if let Some(c) = self.column(i) {
+                if let Some(c) = column(dof, n, i) {
                     self.a.push(row, c, coefficient);
                 }
             }
@@ -415,10 +366,10 @@ impl Qp {
         for (k, s) in model.norms.iter().enumerate() {
             self.a.push(row, n_free + n_hinges + k, -1.0);
             self.b.push(0.0);
-            for &(i, column) in &s.entries {
-                if let Some(c) = self.column(i) {
+            for &(i, jacobian) in &s.entries {
+                if let Some(c) = column(dof, n, i) {
                     for r in 0..3 {
-                        self.a.push(row + 1 + r, c, -column[r]);
+                        self.a.push(row + 1 + r, c, -jacobian[r]);
                     }
                 }
             }
@@ -427,4 +378,76 @@ impl Qp {
             row += 4;
         }
     }
+}
+
+/// Column of the step of trajectory index `i`, or `None` at the fixed waypoints.
+fn column(dof: usize, n_timesteps: usize, i: usize) -> Option<usize> {
+    let t = i / dof;
+    (t > 0 && t + 1 < n_timesteps).then(|| i - dof)
+}
+
+/// A segment form of joint `j` between waypoints `k` and `k + 1` as a form in the waypoints plus
+/// a constant, the knot velocities expanded.
+fn waypoint_form(problem: &Problem, form: spline::SegmentForm, k: usize, j: usize) -> (Vec<(usize, f64)>, f64) {
+    let (dof, n) = (problem.robot().dof(), problem.n_timesteps());
+    let (mut out, mut offset) = (vec![(k * dof + j, form[0]), ((k + 1) * dof + j, form[1])], 0.0);
+    for (knot, coefficient) in [(k, form[2]), (k + 1, form[3])] {
+        let (terms, constant) = spline::knot_velocity(dof, n, problem.dt_s(), problem.start_velocity(), knot, j);
+        out.extend(terms.into_iter().map(|(i, c)| (i, coefficient * c)));
+        offset += coefficient * constant;
+    }
+    (out, offset)
+}
+
+/// Every limit of `problem` on the spline through its waypoints, each side a row: at every free
+/// knot the positions of the waypoint and of the control points on either side; the knot
+/// velocities and the velocity control points of every segment; the accelerations at both ends of
+/// every segment. Limit rows keep inside by the margins.
+fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
+    let (dof, n, dt) = (problem.robot().dof(), problem.n_timesteps(), problem.dt_s());
+    let limits = problem.limits();
+    let mut forms: Vec<((Vec<(usize, f64)>, f64), f64, f64, usize)> = Vec::new();
+    let [after, before] = spline::position_controls(dt);
+    for t in 1..n - 1 {
+        for j in 0..dof {
+            let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
+            for form in [(vec![(t * dof + j, 1.0)], 0.0), waypoint_form(problem, before, t - 1, j), waypoint_form(problem, after, t, j)] {
+                forms.push((form, lower, upper, (t - 1) * dof + j));
+            }
+        }
+    }
+    if let Some(v) = &limits.velocity {
+        for t in 1..n - 1 {
+            for (j, v_max) in v.iter().enumerate() {
+                let bound = v_max * (1.0 - RATE_MARGIN);
+                forms.push((spline::knot_velocity(dof, n, dt, problem.start_velocity(), t, j), -bound, bound, RATES));
+            }
+        }
+        for k in 0..n - 1 {
+            for (j, v_max) in v.iter().enumerate() {
+                let bound = v_max * (1.0 - RATE_MARGIN);
+                forms.push((waypoint_form(problem, spline::velocity_control(dt), k, j), -bound, bound, RATES));
+            }
+        }
+    }
+    if let Some(a) = &limits.acceleration {
+        for k in 0..n - 1 {
+            for (j, a_max) in a.iter().enumerate() {
+                let bound = a_max * (1.0 - RATE_MARGIN);
+                for form in spline::acceleration_ends(dt) {
+                    forms.push((waypoint_form(problem, form, k, j), -bound, bound, RATES));
+                }
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    for ((form, offset), lower, upper, group) in forms {
+        for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
+            if bound.is_finite() {
+                let form = form.iter().map(|&(i, c)| (i, sign * c)).collect();
+                rows.push(LimitRow { form, offset: sign * offset, bound, group });
+            }
+        }
+    }
+    rows
 }
