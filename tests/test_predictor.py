@@ -158,6 +158,27 @@ def test_evaluation_scores_only_what_follows_the_observation():
     assert figures["scored_samples"].startswith("1 to 19")
 
 
+def test_a_reach_ends_when_its_palm_slows_below_5_cm_per_s_for_good():
+    from comoto.human import ConstantPosition, Motion, evaluate_predictor
+    from comoto.human._evaluation import reach_end
+
+    def moving_until(stop, n_frames=300):
+        # The palm moves 2 mm a frame (0.2 m/s) until frame ``stop``, then holds.
+        frames = np.tile([0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.5, 0.0, 0.0, 0.6, 0.0, 0.0], (n_frames, 1))
+        frames[:, 9] += 0.002 * np.minimum(np.arange(n_frames), stop)
+        return Motion(f"until {stop}", frames)
+
+    # The last 0.1 s faster than 5 cm/s (over 5 mm) starts at frame stop - 3 and ends at stop + 7.
+    assert reach_end(moving_until(80)) == 88
+    assert reach_end(moving_until(0)) == 0
+    motions = [moving_until(80), moving_until(200)]
+    predictor = ConstantPosition().fit(motions)
+    assert evaluate_predictor(predictor, motions, window_end=150)["n_test"] == 2
+    assert evaluate_predictor(predictor, motions, window_end=150, reaching=True)["n_test"] == 1
+    with pytest.raises(ValueError, match="and reaches beyond them"):
+        evaluate_predictor(predictor, motions, window_end=250, reaching=True)
+
+
 def test_predict_eval_cross_validates_beside_the_constant_position_reference(recorded_dir, tmp_path, capsys):
     import json
 
@@ -178,8 +199,12 @@ def test_predict_eval_cross_validates_beside_the_constant_position_reference(rec
     for name in ("gmm", "window", "constant-position", "constant-velocity"):
         assert 0 < figures["summary"][name]["palm_fde"]["mean"] < 1.0
         assert set(figures["from_any_moment"][name]) == {"1.0", "1.25"}
-    # From a later window, fewer reaches last long enough to be observed that far.
+    # From a later window, fewer reaches last long enough to be observed that far, and fewer of
+    # them are still under way.
     assert figures["from_any_moment"]["window"]["1.25"]["n_test"]["mean"] <= figures["from_any_moment"]["window"]["1.0"]["n_test"]["mean"]
+    for end in figures["from_any_moment_reaching"]["window"]:
+        assert figures["from_any_moment_reaching"]["window"][end]["n_test"]["mean"] <= figures["from_any_moment"]["window"][end]["n_test"]["mean"]
+    assert "only the reaches that go on past the window" in printed
     assert main(["predict-eval", "--train", str(recorded_dir), "--test", str(recorded_dir), "--folds", "1"]) == 2
     assert "--folds: cross-validation over one folder needs at least 2 folds" in capsys.readouterr().err
 

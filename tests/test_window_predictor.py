@@ -89,9 +89,14 @@ def test_a_person_at_rest_holding_or_reaching_again_gets_a_sensible_prediction(t
 
 def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
     def coverage(predictor):
+        # Windows ending while the palm moves (over 5 mm in the last 0.1 s): in the synthetic
+        # holds the errors are below the 1 mm covariance floor, which covers them all whatever
+        # the calibration.
         inside = []
         for motion in synthetic(30, seed=123):
             for end in range(100, motion.n_frames, 10):
+                if np.linalg.norm(motion.frames[end - 1, 9:12] - motion.frames[end - 11, 9:12]) < 0.005:
+                    continue
                 prediction = predictor.predict(motion.frames[:end], horizon=20, dt=0.1)
                 truth = motion.joints[np.minimum(end - 1 + 10 * np.arange(1, 20), motion.n_frames - 1)]
                 d = truth - prediction.means[1:, :4]
@@ -107,7 +112,7 @@ def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
     # The shrinkage is the least-squares factor on the windows it was calibrated on: no other
     # factor fits them better.
     predictor = WindowPredictor(random_state=0, calibrate=False).fit(training[:45])
-    predictor._calibrate(training[45:])
+    predictor._calibrate(*predictor._held_out(training, range(45), range(45, len(training))))
     states, speeds, futures = predictor._windows(training[45:])
     mean, _ = predictor._predict_grid(states, speeds)
     truth = futures.reshape(len(futures), -1, 4, 3)
@@ -125,7 +130,7 @@ def test_bad_input(fitted):
         WindowPredictor().fit([])
     with pytest.raises(comoto.InputError, match="too few for a window"):
         WindowPredictor().fit([Motion("short", np.zeros((20, 12)))])
-    with pytest.raises(comoto.InputError, match="leaves no held-out or no training set"):
+    with pytest.raises(comoto.InputError, match=r"calibration_folds: expected 2 to 2 \(one motion or more per fold\), got 4"):
         WindowPredictor().fit(synthetic(2, seed=0))
     with pytest.raises(comoto.InputError, match=r"observed: 90 frames, fewer than the 100 \(1 s\) a window needs"):
         fitted.predict(np.zeros((90, 12)))

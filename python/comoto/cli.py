@@ -89,11 +89,13 @@ def _predict_eval(args):
     import time
 
     from .human import RATE_HZ, ConstantPosition, ConstantVelocity, ReachPredictor, WindowPredictor, evaluate_predictor
+    from .human._evaluation import REACH_SPEED, reach_end
 
     folds = _folds(args.train, args.test, args.n_train, args.folds, args.seed)
     ends_s = np.arange(1.0, args.max_window_end + 1e-9, 0.25) if args.from_any_moment else []
     figures = {name: [] for name in PREDICTOR_NAMES}
     by_end = {name: {float(e): [] for e in ends_s} for name in PREDICTOR_NAMES}
+    reaching = {name: {float(e): [] for e in ends_s} for name in PREDICTOR_NAMES}  # only the reaches that go on
     for k, (train, test) in enumerate(folds, start=1):
         fit_s = {}
         for name, make in (("gmm", lambda: ReachPredictor(mode=args.mode, random_state=args.seed, verbose=1).fit(train + [m.still() for m in train])),
@@ -105,7 +107,10 @@ def _predict_eval(args):
             fit_s[name] = time.perf_counter() - started
             figures[name].append({**evaluate_predictor(model, test), "fit_s": fit_s[name]})
             for e in ends_s:
-                by_end[name][float(e)].append(evaluate_predictor(model, test, window_end=int(round(e * RATE_HZ))))
+                frames = int(round(e * RATE_HZ))
+                by_end[name][float(e)].append(evaluate_predictor(model, test, window_end=frames))
+                if any(m.n_frames >= frames and reach_end(m) > frames for m in test):
+                    reaching[name][float(e)].append(evaluate_predictor(model, test, window_end=frames, reaching=True))
         print(f"fold {k}/{len(folds)}: trained on {len(train)} reaches (GMM library: {args.mode}, with their still versions, "
               f"{fit_s['gmm']:.1f} s; window GMR {fit_s['window']:.1f} s), tested on {len(test)}")
     summary = {name: _summary(runs) for name, runs in figures.items()}
@@ -115,22 +120,26 @@ def _predict_eval(args):
         cells = ["n/a" if metric not in summary[n] else "{mean:.4f} ± {sd:.4f}".format(**summary[n][metric]) for n in PREDICTOR_NAMES]
         print(f"{metric:>24s}" + "".join(f"  {c:>17s}" for c in cells))
     moments = {name: {e: _summary(runs) for e, runs in ends.items()} for name, ends in by_end.items()}
+    moving = {name: {e: _summary(runs) for e, runs in ends.items() if runs} for name, ends in reaching.items()}
     if args.from_any_moment:
-        print("\nfrom any moment: palm FDE (cm) and 95 % coverage (%) by the observed window's end, mean over folds")
-        print(f"{'end (s)':>8s} {'reaches':>8s}" + "".join(f"  {title:>24s}" for title in PREDICTOR_NAMES.values()))
-        for e in map(float, ends_s):
-            n = sum(r["n_test"] for r in by_end["gmm"][e])
-            cells = ["{:6.2f} cm {:5.1f} %".format(100 * moments[p][e]["palm_fde"]["mean"], 100 * moments[p][e]["coverage_95"]["mean"]) for p in PREDICTOR_NAMES]
-            print(f"{e:8.2f} {n:8d}" + "".join(f"  {c:>24s}" for c in cells))
+        for title, table, runs in (("every reach recorded that long", moments, by_end),
+                                   (f"only the reaches that go on past the window (the palm faster than {100 * REACH_SPEED:g} cm/s later)", moving, reaching)):
+            print(f"\nfrom any moment, {title}: palm FDE (cm) and 95 % coverage (%) by the observed window's end, mean over folds")
+            print(f"{'end (s)':>8s} {'reaches':>8s}" + "".join(f"  {name:>24s}" for name in PREDICTOR_NAMES.values()))
+            for e in table["gmm"]:
+                n = sum(r["n_test"] for r in runs["gmm"][e])
+                cells = ["{:6.2f} cm {:5.1f} %".format(100 * table[p][e]["palm_fde"]["mean"], 100 * table[p][e]["coverage_95"]["mean"]) for p in PREDICTOR_NAMES]
+                print(f"{e:8.2f} {n:8d}" + "".join(f"  {c:>24s}" for c in cells))
         if args.plot:
             from .plots import prediction_by_window_end
 
-            prediction_by_window_end(args.plot, moments, PREDICTOR_NAMES)
+            prediction_by_window_end(args.plot, moments, moving, PREDICTOR_NAMES)
             print(f"wrote {args.plot}")
     if args.json:
         with open(args.json, "w") as out:
             json.dump({"mode": args.mode, "seed": args.seed, "folds": len(folds), "summary": summary, "per_fold": figures,
-                       "from_any_moment": {p: {str(e): s for e, s in ends.items()} for p, ends in moments.items()}}, out, indent=2)
+                       "from_any_moment": {p: {str(e): s for e, s in ends.items()} for p, ends in moments.items()},
+                       "from_any_moment_reaching": {p: {str(e): s for e, s in ends.items()} for p, ends in moving.items()}}, out, indent=2)
     return 0
 
 

@@ -126,22 +126,27 @@ def solve_times(path, scenario, trials, period):
     plt.close(fig)
 
 
-def prediction_by_window_end(path, table, names):
+def prediction_by_window_end(path, table, reaching, names):
     """Palm FDE and 95 % coverage of each predictor against the window's end (mean and SD over
-    folds): ``table[predictor][end_s][metric] = {"mean": ..., "sd": ...}``."""
+    folds): ``table[predictor][end_s][metric] = {"mean": ..., "sd": ...}``; and the palm FDE on
+    only the reaches that go on past the window (``reaching``, the same layout)."""
     plt = _pyplot()
-    fig, (fde, coverage) = plt.subplots(1, 2, figsize=(10, 3.8))
-    for predictor, by_end in table.items():
-        ends = sorted(by_end)
-        for ax, metric in ((fde, "palm_fde"), (coverage, "coverage_95")):
-            mean, sd = (np.array([by_end[e][metric][stat] for e in ends]) * 100 for stat in ("mean", "sd"))
-            ax.errorbar(ends, mean, yerr=sd, marker="o", capsize=3, label=names[predictor])
-    fde.set_ylabel("palm FDE, 1.9 s ahead (cm)")
-    fde.set_yscale("log")
+    fig, (fde, coverage, moving) = plt.subplots(1, 3, figsize=(15, 3.8))
+    for source, panels in ((table, ((fde, "palm_fde"), (coverage, "coverage_95"))), (reaching, ((moving, "palm_fde"),))):
+        for predictor, by_end in source.items():
+            ends = sorted(by_end)
+            for ax, metric in panels:
+                mean, sd = (np.array([by_end[e][metric][stat] for e in ends]) * 100 for stat in ("mean", "sd"))
+                ax.errorbar(ends, mean, yerr=sd, marker="o", capsize=3, label=names[predictor])
+    fde.set_title("every reach recorded that long", fontsize=9)
+    moving.set_title("only the reaches still under way", fontsize=9)
+    for ax in (fde, moving):
+        ax.set_ylabel("palm FDE, 1.9 s ahead (cm)")
+        ax.set_yscale("log")
     coverage.set_ylabel("true arm joints inside the 95 % ellipsoid (%)")
     coverage.axhspan(92, 97, color="green", alpha=0.1, label="92 to 97 %")
     coverage.set_ylim(top=101)
-    for ax in (fde, coverage):
+    for ax in (fde, coverage, moving):
         ax.set_xlabel("end of the observed window (s into the motion)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)

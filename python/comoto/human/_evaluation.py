@@ -8,9 +8,21 @@ from ._motion import RATE_HZ
 
 #: Squared Mahalanobis radius of the 95 % ellipsoid in 3-D.
 CHI2_95 = float(chi2.ppf(0.95, 3))
+#: A reach goes on while its palm moves faster than this (m/s, over 0.1 s); what comes after is
+#: a hold.
+REACH_SPEED = 0.05
 
 
-def evaluate_predictor(predictor, motions, horizon=20, dt=0.1, window_end=None):
+def reach_end(motion):
+    """Frames until ``motion``'s reach ends: the last moment its palm moves faster than
+    :data:`REACH_SPEED` (0 if it never does)."""
+    lag = int(round(0.1 * RATE_HZ))
+    palm = motion.frames[:, 9:12]
+    fast = np.flatnonzero(np.linalg.norm(palm[lag:] - palm[:-lag], axis=1) * RATE_HZ / lag > REACH_SPEED)
+    return int(fast[-1]) + lag + 1 if len(fast) else 0
+
+
+def evaluate_predictor(predictor, motions, horizon=20, dt=0.1, window_end=None, reaching=False):
     """Figures of ``predictor`` on reaching ``motions`` it did not see, each observed for its first
     ``window_end`` frames (``predictor.n_observed`` by default; motions shorter than that are left
     out) and compared with the truth over the predicted horizon (the truth held at its last frame
@@ -25,14 +37,15 @@ def evaluate_predictor(predictor, motions, horizon=20, dt=0.1, window_end=None):
     ``scored_samples``, which samples these count.
 
     Only samples strictly after the last observed frame count: the first predicted sample is that
-    frame, which a predictor knows, and scoring it would flatter every figure.
+    frame, which a predictor knows, and scoring it would flatter every figure. With ``reaching``,
+    only the motions whose reach goes on past the window (:func:`reach_end`) count.
     """
     n_obs = predictor.n_observed if window_end is None else window_end
-    motions = [m for m in motions if m.n_frames >= n_obs]
+    motions = [m for m in motions if m.n_frames >= n_obs and (not reaching or reach_end(m) > n_obs)]
     if horizon < 2:
         raise ValueError("horizon: at least 2 samples, the first being the last observed frame")
     if not motions:
-        raise ValueError(f"motions: none has the {n_obs} frames to observe")
+        raise ValueError(f"motions: none has the {n_obs} frames to observe" + (" and reaches beyond them" if reaching else ""))
     step = int(round(dt * RATE_HZ))
     palm, elbow, inside, correct = [], [], [], []
     for motion in motions:

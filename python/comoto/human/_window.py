@@ -7,6 +7,7 @@ from sklearn.base import BaseEstimator
 from sklearn.decomposition import PCA
 from sklearn.exceptions import NotFittedError
 from sklearn.mixture import GaussianMixture
+from sklearn.model_selection import KFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils import check_random_state
@@ -54,13 +55,13 @@ class WindowPredictor(BaseEstimator):
     0.1 s grid, reduced by PCA) are modelled jointly by a Gaussian mixture, fitted on windows
     ending every ``window_step`` frames of the training motions; a prediction is the mixture's
     conditional given the present state (exact mixture covariance), plus the PCA's residual
-    covariance. With ``calibrate``, a model fitted on the other motions predicts the
-    ``calibration_fraction`` held out; in each of ``speed_bins`` bins of the palm's displacement
-    over the last 0.3 s (quantiles of the held-out windows') and at each horizon step, the
-    predicted displacements are shrunk by their least-squares factor in [0, 1] (towards holding
-    the last frame: the mixture's blend moves a holding arm more than it moves), then the
-    covariances scaled so that 95 % ellipsoids hold 95 % of those held-out positions (pooled over
-    the arm joints); both apply to the model fitted on every motion.
+    covariance. With ``calibrate``, the motions are split into ``calibration_folds`` and each
+    fold is predicted by a model fitted on the others; in each of ``speed_bins`` bins of the
+    palm's displacement over the last 0.3 s (quantiles of the held-out windows') and at each
+    horizon step, the predicted displacements are shrunk by their least-squares factor in [0, 1]
+    (towards holding the last frame: the mixture's blend moves a holding arm more than it moves),
+    then the covariances scaled so that 95 % ellipsoids hold 95 % of those held-out positions
+    (pooled over the arm joints); both apply to the model fitted on every motion.
 
     Parameters
     ----------
@@ -79,8 +80,10 @@ class WindowPredictor(BaseEstimator):
     window_step : int
         Frames between the window ends taken from each training motion.
     calibrate : bool
-    calibration_fraction : float
-        Share of the training motions held out to calibrate.
+    calibration_folds : int
+        Folds of the training motions that calibrate, each predicted by a model fitted on the
+        others: every motion is held out once, which steadies the factors of the rare states
+        (a single held-out quarter, on the recorded reaches, left 76 % coverage in one test fold).
     reg_covar : float
         Passed to scikit-learn's ``GaussianMixture``.
     skeleton : Skeleton, optional
@@ -91,7 +94,7 @@ class WindowPredictor(BaseEstimator):
     """
 
     def __init__(self, lags=(10, 30, 99), speed_bins=12, n_components=12, n_state_components=8, n_future_components=6, max_horizon_s=2.0,
-                 window_step=5, calibrate=True, calibration_fraction=0.25, reg_covar=1e-6, skeleton=None, n_observed=100, random_state=None):
+                 window_step=5, calibrate=True, calibration_folds=4, reg_covar=1e-6, skeleton=None, n_observed=100, random_state=None):
         self.lags = lags
         self.speed_bins = speed_bins
         self.n_components = n_components
@@ -100,7 +103,7 @@ class WindowPredictor(BaseEstimator):
         self.max_horizon_s = max_horizon_s
         self.window_step = window_step
         self.calibrate = calibrate
-        self.calibration_fraction = calibration_fraction
+        self.calibration_folds = calibration_folds
         self.reg_covar = reg_covar
         self.skeleton = skeleton
         self.n_observed = n_observed
@@ -118,8 +121,8 @@ class WindowPredictor(BaseEstimator):
     # -- fitting ---------------------------------------------------------------------------
 
     def fit(self, motions, y=None):
-        """Learn from windows of ``motions`` (:class:`~comoto.human.Motion`, at least 4 when
-        calibrating); ``y`` is ignored."""
+        """Learn from windows of ``motions`` (:class:`~comoto.human.Motion`, at least
+        ``calibration_folds`` when calibrating); ``y`` is ignored."""
         motions = list(motions)
         if not motions or not all(isinstance(m, Motion) for m in motions):
             raise InputError("motions: expected a non-empty sequence of comoto.human.Motion")
@@ -132,13 +135,10 @@ class WindowPredictor(BaseEstimator):
         self._seed = int(rng.randint(2**31 - 1))
         self.speed_edges_, self.shrinkage_, self.scales_ = np.array([]), np.ones((1, self._n_steps + 1)), np.ones((1, self._n_steps + 1))
         if self.calibrate:
-            n_held = int(round(self.calibration_fraction * len(motions)))
-            if not 1 <= n_held < len(motions) - 1:
-                raise InputError(f"calibration_fraction: {self.calibration_fraction!r} of {len(motions)} motions leaves no held-out or no training set")
-            order = rng.permutation(len(motions))
-            held, rest = [motions[i] for i in order[:n_held]], [motions[i] for i in order[n_held:]]
-            self._fit_model(rest)
-            self._calibrate(held)
+            if not (isinstance(self.calibration_folds, (int, np.integer)) and 2 <= self.calibration_folds <= len(motions)):
+                raise InputError(f"calibration_folds: expected 2 to {len(motions)} (one motion or more per fold), got {self.calibration_folds!r}")
+            folds = KFold(self.calibration_folds, shuffle=True, random_state=self._seed).split(motions)
+            self._calibrate(*map(np.concatenate, zip(*(self._held_out(motions, fit, held) for fit, held in folds))))
         self._fit_model(motions)
         self.n_features_in_ = 12
         return self
@@ -163,27 +163,32 @@ class WindowPredictor(BaseEstimator):
         residual = (futures - self.future_pca_.inverse_transform(self.future_pca_.transform(futures))).reshape(len(futures), -1, 4, 3)
         self.residual_covariances_ = np.einsum("ntja,ntjb->tjab", residual, residual) / len(futures)
 
-    def _calibrate(self, motions):
-        """Calibrate on the held-out ``motions``, per bin of the palm's speed and horizon step: the least-squares factor in [0, 1] on the predicted displacements
-        (towards holding the last frame, where the mixture's blend moves more than the arm does),
-        then the factor on the covariances that brings the 95 % coverage of the arm joints to
-        95 % (the squared Mahalanobis distances' 95th percentile over chi2's)."""
-        states, speeds, futures = self._windows(motions)
-        mean, _ = self._predict_grid(states, speeds)  # neither shrunk nor scaled yet
-        truth = futures.reshape(len(futures), -1, 4, 3)
+    def _held_out(self, motions, fit, held):
+        """The palm speeds, predictions (neither shrunk nor scaled) and true futures of the
+        windows of the ``held`` motions, by a model fitted on the ``fit`` ones."""
+        self._fit_model([motions[i] for i in fit])
+        states, speeds, futures = self._windows([motions[i] for i in held])
+        mean, covariance = self._predict_grid(states, speeds)
+        return speeds, mean, covariance, futures.reshape(len(futures), -1, 4, 3)
+
+    def _calibrate(self, speeds, mean, covariance, truth):
+        """Calibrate on held-out windows (:meth:`_held_out`), per bin of the palm's speed and
+        horizon step: the least-squares factor in [0, 1] on the predicted displacements (towards
+        holding the last frame, where the mixture's blend moves more than the arm does), then the
+        factor on the covariances that brings the 95 % coverage of the arm joints to 95 % (the
+        squared Mahalanobis distances' 95th percentile over chi2's)."""
         edges = np.quantile(speeds, np.linspace(0, 1, self.speed_bins + 1)[1:-1])
         bins = np.digitize(speeds, edges)
         shrinkage, scales = np.ones((2, self.speed_bins, self._n_steps + 1))
         for b in range(self.speed_bins):
             predicted, true = mean[bins == b, 1:], truth[bins == b]
             shrinkage[b, 1:] = np.clip(np.einsum("ntja,ntja->t", predicted, true) / np.einsum("ntja,ntja->t", predicted, predicted), 0.0, 1.0)
-        self.speed_edges_, self.shrinkage_, self.scales_ = edges, shrinkage, scales
-        mean, covariance = self._predict_grid(states, speeds)
-        d = truth - mean[:, 1:]
+        d = truth - (mean * shrinkage[bins][:, :, None, None])[:, 1:]
         m2 = np.einsum("ntja,ntjab,ntjb->ntj", d, np.linalg.inv(covariance[:, 1:]), d)
         for b in range(self.speed_bins):
             pooled = m2[bins == b].transpose(1, 0, 2).reshape(self._n_steps, -1)  # (steps, windows x joints)
-            self.scales_[b, 1:] = np.quantile(pooled, 0.95, axis=1) / CHI2_95
+            scales[b, 1:] = np.quantile(pooled, 0.95, axis=1) / CHI2_95
+        self.speed_edges_, self.shrinkage_, self.scales_ = edges, shrinkage, scales
 
     # -- prediction ------------------------------------------------------------------------
 
