@@ -71,6 +71,35 @@ def test_a_person_far_away_gives_the_one_shot_plan(robot, predictor):
     assert run.commands[-1].goal_time == pytest.approx(1.9)
 
 
+def test_the_floor_blames_the_robot_for_its_commanded_motion_not_for_being_pushed(robot):
+    # A person 5.5 cm above the tool of an arm commanded to hold still: pushed 1 cm up, towards
+    # the person, and back, the executed arm closes in on them, but its command does not.
+    q0 = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
+    points = robot.cost_points()
+    tool = robot.fk(q0, "tool0")[:3, 3]
+    here = metrics.body_points(robot, points, q0[None])[0]
+
+    def person_above(height):
+        arm = tool + np.outer([0.6, 0.4, 0.2, 0.0], [0.0, 0.0, 1.0]) + [0.0, 0.0, height]
+        return comoto.human.Skeleton().extend_means(arm[None])
+
+    height = 0.3
+    for _ in range(3):  # the separation grows one for one with the height
+        height += 0.055 - metrics.separation(person_above(height), here)[0]
+    person = np.repeat(person_above(height), 50, axis=0)
+    commanded = np.repeat(q0[None], 50, axis=0)
+    push = np.linalg.pinv(robot.jacobian(q0, "tool0")[:3]) @ np.array([0.0, 0.0, 0.01])
+    executed = commanded + np.sin(np.linspace(0, np.pi, 50))[:, None] * push
+    separations = metrics.separation(person, metrics.body_points(robot, points, executed)[0])
+    assert separations[0] == pytest.approx(0.055, abs=1e-4) and separations.min() < metrics.PROTECTIVE_DISTANCE_M
+    robot_time, intrusion = metrics.protective_breaks(robot, points, executed, person, separations, commanded)
+    assert robot_time == 0.0 and intrusion == pytest.approx(np.sum(separations[1:] < metrics.PROTECTIVE_DISTANCE_M) / 100)
+    # Judged by the executed motion alone, the push towards the person would be the robot's.
+    assert metrics.protective_breaks(robot, points, executed, person, separations)[0] > 0.0
+    # Commanded to move the same way, it is.
+    assert metrics.protective_breaks(robot, points, executed, person, separations, executed)[0] > 0.0
+
+
 def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the_floor(robot, predictor):
     loop = loop_for(robot, predictor)
     nominal = loop.planner.nominal(START, Q_FAR).trajectory

@@ -209,7 +209,7 @@ class Experiment:
 
     def run_motion(self, approach, trajectory, truth, execution, factor=1.0):
         """Run one approach's motion for :data:`RUN_S` against the person ``truth`` (100 Hz):
-        ``(motion, joint values at 100 Hz, metrics of the run)``. Speed-Adjusted follows its
+        ``(motion, joint values at 100 Hz, the commanded ones, metrics of the run)``. Speed-Adjusted follows its
         trajectory at the pace its speed law sets from the separation, in the loop, its distances
         ``factor`` times Lasota's."""
         speed = (lambda d: baselines.speed_fraction(d, factor)) if approach == "speed-adjusted" else None
@@ -218,16 +218,16 @@ class Experiment:
         if execution == "mujoco":
             run = sim.execute(self.robot, trajectory, person=truth, duration=RUN_S, speed=speed)
             step = int(round(1.0 / (metrics.HUMAN_HZ * sim.TIMESTEP)))
-            motion, q = run.trajectory(), run.positions[::step]
+            motion, q, commanded = run.trajectory(), run.positions[::step], run.commanded[::step]
             measured = {"peak_speed_ratio": float((np.abs(run.velocities) / limits).max()), "tracking_error_mm": 1e3 * float(run.tool_error.max()),
                         "contact_time": run.contact_time, "peak_penetration_mm": 1e3 * run.peak_penetration}
         else:
             motion = baselines.speed_adjusted(self.robot, self.points, trajectory, truth, cap_s=RUN_S, scale=factor)[0] if speed else trajectory
-            q = motion(times)
+            q = commanded = motion(times)
             measured = {"peak_speed_ratio": float(motion.peak_ratio(limits).max()), "tracking_error_mm": 0.0,
                         "contact_time": float("nan"), "peak_penetration_mm": float("nan")}
         measured["goal_time"] = metrics.settling_time(times, q, trajectory.positions[-1])
-        return motion, q, measured
+        return motion, q, commanded, measured
 
     def plan(self, scenario, spec, factor=1.0, approaches=None):
         """Observe the person ``spec`` of ``scenario`` for one second, predict the rest and plan
@@ -268,7 +268,7 @@ class Experiment:
         """Run receding-horizon CoMOTO with the approach's predictor for :data:`RUN_S` against the
         person of ``plans``, who plays back from the motion's start: the loop observes the first
         second before its first step, as the one-shot plans do. Returns ``(motion, joint values at
-        100 Hz, metrics of the run)``."""
+        100 Hz, the commanded ones, metrics of the run, median step time, status)``."""
         loop = RecedingHorizon(self.planners(scenario.limits)["comoto"], self.predictors[spec.fold][approach], plans.goal, target_object=plans.target,
                                candidate_goals=plans.candidate_goals, tracker_origin=plans.tracker_origin,
                                protective_distance=metrics.PROTECTIVE_DISTANCE_M, clearance=self.clearance)
@@ -288,7 +288,7 @@ class Experiment:
                     "steps": {"time": [c.time for c in run.commands], "solve_time": [c.solve_time for c in run.commands],
                               "step_time": [c.step_time for c in run.commands], "status": [c.status for c in run.commands]}}
         status = "Converged" if run.deadline_misses == 0 else f"DeadlineMissed({run.deadline_misses} steps)"
-        return motion, q, measured, float(np.median([c.step_time for c in run.commands])), status
+        return motion, q, run.commanded[:len(q)], measured, float(np.median([c.step_time for c in run.commands])), status
 
     def trial(self, scenario, spec, factor=1.0, approaches=None):
         """Metrics of the ``approaches`` (by default every one of ``scenario``) against the person
@@ -310,15 +310,15 @@ class Experiment:
         out, separations, executed = {}, {}, {}
         for name in approaches:
             if name in CLOSED_LOOP_APPROACHES:
-                motion, q, measured, plan_time, status = self.run_closed_loop(name, scenario, spec, plans, execution)
+                motion, q, commanded, measured, plan_time, status = self.run_closed_loop(name, scenario, spec, plans, execution)
             else:
                 result = plans.results[name]
                 plan_time, status = result.solve_time, result.status
-                motion, q, measured = self.run_motion(name, result.trajectory, truth, execution, factor)
+                motion, q, commanded, measured = self.run_motion(name, result.trajectory, truth, execution, factor)
             m, separations[name] = metrics.trajectory_metrics(self.robot, self.points, q, truth, plans.target)
             times = np.arange(len(q)) / metrics.HUMAN_HZ
             executed[name] = Trajectory(times, q, self.robot.joint_names, velocities=motion(times, 1))
-            m["protective_breaks"], m["person_intrusion_time"] = metrics.protective_breaks(self.robot, self.points, q, truth, separations[name])
+            m["protective_breaks"], m["person_intrusion_time"] = metrics.protective_breaks(self.robot, self.points, q, truth, separations[name], commanded)
             m["time_to_goal"] = float("nan") if measured["goal_time"] is None else measured["goal_time"]
             # Legibility over the whole motion to the real goal, at the planner's number of waypoints;
             # closeness to the nominal at the nominal's times.

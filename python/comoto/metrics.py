@@ -140,15 +140,20 @@ def nominal_deviation(ee, ee_nominal):
 PROTECTIVE_DISTANCE_M = 0.05
 
 
-def protective_breaks(robot, points, q, human, separations, floor=PROTECTIVE_DISTANCE_M):
+def protective_breaks(robot, points, q, human, separations, commanded=None, floor=PROTECTIVE_DISTANCE_M):
     """Seconds under the protective ``floor`` caused by the robot's own motion, and seconds under
     it with the robot not to blame (the person came closer to an arm that did not close in), for
-    joint values ``q`` and skeletons ``human`` at 100 Hz with their ``separations``. A sample
-    under the floor is the robot's doing when the arm held where it was a sample before would
-    have been further from the person."""
+    executed joint values ``q`` and skeletons ``human`` at 100 Hz with their ``separations``. A
+    sample under the floor is the robot's doing when its command moved the arm toward the person:
+    the arm held where it was commanded a sample before would have been further from the person.
+    ``commanded`` (joint values at 100 Hz, ``q`` by default) is what the arm was told to do: an
+    executed arm also moves by its tracking error and where the person pushes it, and a held arm
+    pushed back to its place is not moving on its own."""
+    commanded = q if commanded is None else np.asarray(commanded)
     below = np.flatnonzero(np.asarray(separations)[1:] < floor) + 1
     if len(below) == 0:
         return 0.0, 0.0
-    held = separation(human[below], body_points(robot, points, q[below - 1])[0])
-    robot_fault = separations[below] < held - 1e-9
+    now = separation(human[below], body_points(robot, points, commanded[below])[0])
+    held = separation(human[below], body_points(robot, points, commanded[below - 1])[0])
+    robot_fault = now < held - 1e-9
     return float(robot_fault.sum()) / HUMAN_HZ, float((~robot_fault).sum()) / HUMAN_HZ

@@ -29,6 +29,9 @@ class ClosedLoopRun:
     execution: object
     """The MuJoCo :class:`~comoto.sim.Execution`, or ``None`` when kinematic."""
     joint_names: tuple
+    commanded: np.ndarray
+    """The commanded joint values at ``person_hz`` from ``t0``: what the arm was told to do, which
+    MuJoCo's arm follows up to its tracking error and the person's pushes."""
 
     def trajectory(self):
         """The executed motion as a :class:`~comoto.Trajectory`."""
@@ -81,17 +84,17 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
         active = command.trajectory
         t += period * max(1, int(np.ceil(command.step_time / period - 1e-9)))
     segments.append((end, active))
+    sampled = t0 + np.arange(int(round(duration * person_hz)) + 1) / person_hz
+    commanded, commanded_velocities = np.zeros((len(sampled), robot.dof)), np.zeros((len(sampled), robot.dof))
+    begin = t0
+    for until, trajectory in segments:
+        inside = (sampled >= begin) & (sampled < until) if until < end else sampled >= begin
+        commanded[inside], commanded_velocities[inside] = trajectory(sampled[inside]), trajectory(sampled[inside], 1)
+        begin = until
     if simulation is not None:
         simulation.run(active, end + TIMESTEP)
         run = simulation.execution(loop.goal)
         times, positions, velocities = run.times, run.positions, run.velocities
     else:
-        run = None
-        times = t0 + np.arange(int(round(duration * person_hz)) + 1) / person_hz
-        positions, velocities = np.zeros((len(times), robot.dof)), np.zeros((len(times), robot.dof))
-        begin = t0
-        for until, trajectory in segments:
-            inside = (times >= begin) & (times < until) if until < end else times >= begin
-            positions[inside], velocities[inside] = trajectory(times[inside]), trajectory(times[inside], 1)
-            begin = until
-    return ClosedLoopRun(times, positions, velocities, tuple(commands), np.array([until for until, _ in segments[:-1]]), int(misses), run, tuple(robot.joint_names))
+        run, times, positions, velocities = None, sampled, commanded, commanded_velocities
+    return ClosedLoopRun(times, positions, velocities, tuple(commands), np.array([until for until, _ in segments[:-1]]), int(misses), run, tuple(robot.joint_names), commanded)
