@@ -10,6 +10,13 @@ result, measured at and between waypoints (ten configurations per segment) with 
 and the objective both minimize (the sum of squared joint steps) at each result.
 Target: comoto at least 10x faster than TrajOpt's optimizer, with at least the same clearance.
 
+Twice: as the paper's runs (no velocity limits, 1.9 s), then with the description's velocity limits
+over 2.5 s (the motion needs at least 1.8 s at a6's top speed). comoto keeps them as constraints on
+the spline through its waypoints. Tesseract's TrajOpt profiles (classic and ifopt) have no joint
+velocity constraint, only a velocity smoothing cost: the stack applies the limits afterwards, by
+time parameterization. So its path is timed like comoto's waypoints, as the same spline, and its
+peak speed against the limits is reported beside comoto's.
+
 TrajOpt ships in the PyPI package tesseract-robotics-nanobind, whose wheel needs a newer C++
 runtime than Debian 12's; run this with an interpreter that loads it, with comoto installed:
     TESSERACT=path/to/tesseract-python   # gives such an interpreter
@@ -161,26 +168,31 @@ def main():
         obstacle = comoto.Box([BOX_SIZE] * 3, centre)
         trajopt = TrajOpt(urdf, args.reference / "tesseract/support/urdf/lbr_iiwa_14_r820.srdf", centre)
         print(f"box of {BOX_SIZE} m at {np.round(centre, 3)}; straight-line clearance {clearance(robot, straight, obstacle):.3f} m")
-        print(f"{'':18s}{'median':>11s}{'clearance':>12s}{'objective':>11s}  status")
-        for n in (20, 40):
-            planner = comoto.Planner(robot, timesteps=n, joint_limits=(np.full(7, -2 * np.pi), np.full(7, 2 * np.pi)), velocity_limits=None,
-                                     d_safe=D_SAFE)
+        wide = (np.full(7, -2 * np.pi), np.full(7, 2 * np.pi))
+        for title, duration, velocity in (("the paper's setup: no velocity limits", 1.9, None), ("the description's velocity limits", 2.5, "urdf")):
+            print(f"\n{title}, {duration} s")
+            print(f"{'':18s}{'median':>11s}{'clearance':>12s}{'objective':>11s}{'peak v/limit':>14s}  status")
+            for n in (20, 40):
+                planner = comoto.Planner(robot, timesteps=n, dt=duration / (n - 1), joint_limits=wide, velocity_limits=velocity, d_safe=D_SAFE)
 
-            def run_comoto():
-                result = planner.nominal(Q_START, Q_FAR, obstacles=[obstacle])
-                return result.solve_time, result
+                def run_comoto():
+                    result = planner.nominal(Q_START, Q_FAR, obstacles=[obstacle])
+                    return result.solve_time, result
 
-            t_comoto, result = median_time(run_comoto, args.runs)
-            t_whole, (trajectory, ok) = median_time(lambda: (lambda r: (r[0], (r[1], r[2])))(trajopt.plan(n)), args.runs)
-            t_setup, _ = median_time(lambda: (lambda r: (r[0], None))(trajopt.plan(n, max_iter=0)), args.runs)
-            t_optimizer = max(t_whole - t_setup, 1e-9)
-            c_comoto, c_trajopt = clearance(robot, result.trajectory.positions, obstacle), clearance(robot, trajectory, obstacle)
-            print(f"comoto   T = {n:<4d}{t_comoto * 1e3:9.2f} ms{c_comoto:10.4f} m{joint_motion(result.trajectory.positions):11.4f}  {result.status}")
-            print(f"TrajOpt  T = {n:<4d}{t_whole * 1e3:9.2f} ms{c_trajopt:10.4f} m{joint_motion(trajectory):11.4f}  {'ok' if ok else 'failed'}"
-                  f" (optimizer alone {t_optimizer * 1e3:.2f} ms)")
-            print(f"  comoto is {t_optimizer / t_comoto:.1f}x faster than TrajOpt's optimizer, {t_whole / t_comoto:.1f}x than its planning call;"
-                  f" clearance ratio comoto / TrajOpt = {c_comoto / c_trajopt if c_trajopt > 0 else float('inf'):.2f}"
-                  f" (target: >= 10x, clearance >= TrajOpt's)")
+                t_comoto, result = median_time(run_comoto, args.runs)
+                t_whole, (trajectory, ok) = median_time(lambda: (lambda r: (r[0], (r[1], r[2])))(trajopt.plan(n)), args.runs)
+                t_setup, _ = median_time(lambda: (lambda r: (r[0], None))(trajopt.plan(n, max_iter=0)), args.runs)
+                t_optimizer = max(t_whole - t_setup, 1e-9)
+                c_comoto, c_trajopt = clearance(robot, result.trajectory.positions, obstacle), clearance(robot, trajectory, obstacle)
+                timed = comoto.Trajectory(planner.times, trajectory, robot.joint_names)
+                v_comoto, v_trajopt = (t.peak_ratio(robot.velocity_limits).max() for t in (result.trajectory, timed))
+                print(f"comoto   T = {n:<4d}{t_comoto * 1e3:9.2f} ms{c_comoto:10.4f} m{joint_motion(result.trajectory.positions):11.4f}"
+                      f"{v_comoto:14.2f}  {result.status}")
+                print(f"TrajOpt  T = {n:<4d}{t_whole * 1e3:9.2f} ms{c_trajopt:10.4f} m{joint_motion(trajectory):11.4f}{v_trajopt:14.2f}"
+                      f"  {'ok' if ok else 'failed'} (optimizer alone {t_optimizer * 1e3:.2f} ms)")
+                print(f"  comoto is {t_optimizer / t_comoto:.1f}x faster than TrajOpt's optimizer, {t_whole / t_comoto:.1f}x than its planning call;"
+                      f" clearance ratio comoto / TrajOpt = {c_comoto / c_trajopt if c_trajopt > 0 else float('inf'):.2f}"
+                      f" (target: >= 10x, clearance >= TrajOpt's)")
 
 
 if __name__ == "__main__":
