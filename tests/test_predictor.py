@@ -159,8 +159,7 @@ def test_evaluation_scores_only_what_follows_the_observation():
 
 
 def test_a_reach_ends_when_its_palm_slows_below_5_cm_per_s_for_good():
-    from comoto.human import ConstantPosition, Motion, evaluate_predictor
-    from comoto.human._evaluation import reach_end
+    from comoto.human import ConstantPosition, Motion, evaluate_predictor, reach_end
 
     def moving_until(stop, n_frames=300):
         # The palm moves 2 mm a frame (0.2 m/s) until frame ``stop``, then holds.

@@ -88,8 +88,7 @@ def _predict_eval(args):
     import json
     import time
 
-    from .human import RATE_HZ, ConstantPosition, ConstantVelocity, ReachPredictor, WindowPredictor, evaluate_predictor
-    from .human._evaluation import REACH_SPEED, reach_end
+    from .human import REACH_SPEED, RATE_HZ, ConstantPosition, ConstantVelocity, ReachPredictor, WindowPredictor, evaluate_predictor, reach_end
 
     folds = _folds(args.train, args.test, args.n_train, args.folds, args.seed)
     ends_s = np.arange(1.0, args.max_window_end + 1e-9, 0.25) if args.from_any_moment else []

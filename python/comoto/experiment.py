@@ -209,9 +209,9 @@ class Experiment:
 
     def run_motion(self, approach, trajectory, truth, execution, factor=1.0):
         """Run one approach's motion for :data:`RUN_S` against the person ``truth`` (100 Hz):
-        ``(motion, joint values at 100 Hz, the commanded ones, metrics of the run)``. Speed-Adjusted follows its
-        trajectory at the pace its speed law sets from the separation, in the loop, its distances
-        ``factor`` times Lasota's."""
+        ``(motion, joint values at 100 Hz, the commanded ones, metrics of the run)``.
+        Speed-Adjusted follows its trajectory at the pace its speed law sets from the separation, in
+        the loop, its distances ``factor`` times Lasota's."""
         speed = (lambda d: baselines.speed_fraction(d, factor)) if approach == "speed-adjusted" else None
         times = np.arange(len(truth)) / metrics.HUMAN_HZ
         limits = self.robot.velocity_limits

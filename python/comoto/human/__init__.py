@@ -2,7 +2,7 @@
 Gaussian-mixture predictor of the paper, the window predictor that works from any moment, and the
 constant-position and constant-velocity references they must beat. Units: metres, seconds; recorded motion is 100 Hz."""
 
-from ._evaluation import evaluate_predictor
+from ._evaluation import REACH_SPEED, evaluate_predictor, reach_end
 from ._gmr import gmr
 from ._motion import ARM_JOINTS, RATE_HZ, STILL_FRAMES, Motion
 from ._predictor import ReachPredictor
@@ -15,4 +15,5 @@ from ._window import WindowPredictor
 __all__ = [
     "ARM_JOINTS", "RATE_HZ", "STILL_FRAMES", "Motion", "ReachPredictor", "WindowPredictor", "ConstantPosition", "ConstantVelocity", "gmr", "BASE_URL", "DataError", "Problem",
     "fetch_recorded", "get_data_home", "load_recorded", "DEFAULT_OFFSETS", "Skeleton", "synthetic", "evaluate_predictor",
+    "reach_end", "REACH_SPEED",
 ]
