@@ -123,7 +123,7 @@ def summary(records, reference, timesteps):
         "Clarabel %": 100 * sum(r["qp"] for r, _ in rows) / sum(r["time"] for r, _ in rows),
         "converged %": 100 * np.mean([r["status"] == "Converged" for r, _ in rows]),
         "limits active %": 100 * np.mean([r["active"] for r, _ in rows]),
-        "gap <= 0.5 %": 100 * np.mean(gap <= 0.5), "max gap %": gap.max(),
+        "gap <= 0.5 %": 100 * np.mean(gap <= 0.5), "mean gap %": gap.mean(), "max gap %": gap.max(),
         "reference ms": np.median([ref["time"] for _, ref in rows]) * 1e3,
     }
 

@@ -30,7 +30,8 @@ pub struct ScoSettings {
     pub trust_expand_ratio: f64,
     /// Converged when the trust size is smaller than this.
     pub min_trust_box_size: f64,
-    /// Converged when the model promises less improvement than this...
+    /// Converged when the model promises less improvement than this, or an accepted step
+    /// achieves less...
     pub min_approx_improve: f64,
     /// ...or less than this fraction of the merit.
     pub min_approx_improve_frac: f64,
@@ -348,6 +349,10 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                     std::mem::swap(&mut state, &mut candidate);
                     (costs, violation) = (next_costs, next_violation);
                     trust *= settings.trust_expand_ratio;
+                    // A step that improved the merit by less than the model must promise to
+                    // converge ends the solve, as a function tolerance does: the next
+                    // subproblem would only confirm it.
+                    converged = exact_improve < settings.min_approx_improve || exact_improve / merit.abs().max(1e-300) < settings.min_approx_improve_frac;
                     break;
                 }
             }
