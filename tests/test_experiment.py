@@ -175,6 +175,9 @@ def test_table_bolds_the_best_and_no_one_when_all_tie():
     table = report.markdown(summary, {})
     assert "| s | CoMOTO | **90.0 ± 0.0** | 100.0 ± 0.0 |" in table
     assert "| s | Nominal | 80.0 ± 0.0 | 100.0 ± 0.0 |" in table
+    # A count is its total: one miss in five trials is not a mean of 0.
+    misses = {"mean": 0.2, "sd": 0.45, "values": [0.0, 0.0, 1.0, 0.0, 0.0]}
+    assert report.cell(misses, "deadline_misses") == "1 in all"
 
 
 def test_evaluate_refuses_bad_arguments_before_writing(tmp_path, capsys):

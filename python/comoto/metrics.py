@@ -21,7 +21,8 @@ class Metric(NamedTuple):
     """Tables mark the best approach; False for figures that describe a run."""
     digits: int = 1
     unit: str = ""
-    """``"ms"``: seconds shown in milliseconds; ``"%"``: a fraction shown in percent, without SD."""
+    """``"ms"``: seconds shown in milliseconds; ``"%"``: a fraction shown in percent, without SD;
+    ``"total"``: a count shown as its sum over the trials (a mean would round one in five to 0)."""
     tested: bool = False
     """The experiment's statistics compare the approaches on it."""
 
@@ -47,7 +48,7 @@ METRICS = (
     Metric("plan_time", "plan (ms)", False, ranked=False, unit="ms"),
     Metric("solve_time_p50", "solve p50 (ms)", False, ranked=False, unit="ms"),
     Metric("solve_time_p99", "solve p99 (ms)", False, ranked=False, unit="ms"),
-    Metric("deadline_misses", "misses", False, ranked=False, digits=0),
+    Metric("deadline_misses", "misses", False, ranked=False, digits=0, unit="total"),
     Metric("replans", "replans", True, ranked=False, digits=0),
 )
 BY_NAME = {m.name: m for m in METRICS}

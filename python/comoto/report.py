@@ -21,6 +21,8 @@ def cell(stat, metric):
         return f"{mean * 1e3:.1f} ± {sd * 1e3:.1f}"
     if info.unit == "%":
         return f"{mean * 100:.0f} %"
+    if info.unit == "total":
+        return f"{sum(v for v in stat['values'] if v is not None and not math.isnan(v)):.{info.digits}f} in all"
     return f"{mean:.{info.digits}f} ± {sd:.{info.digits}f}"
 
 
