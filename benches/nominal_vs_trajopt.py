@@ -14,8 +14,9 @@ Twice: as the paper's runs (no velocity limits, 1.9 s), then with the descriptio
 over 2.5 s (the motion needs at least 1.8 s at a6's top speed). comoto keeps them as constraints on
 the spline through its waypoints. Tesseract's TrajOpt profiles (classic and ifopt) have no joint
 velocity constraint, only a velocity smoothing cost: the stack applies the limits afterwards, by
-time parameterization. So its path is timed like comoto's waypoints, as the same spline, and its
-peak speed against the limits is reported beside comoto's.
+time parameterization. So its problem, which has no time in it, is solved once per size, its path
+timed like comoto's waypoints in each setup, as the same spline, and its peak speed against the
+limits reported beside comoto's.
 
 TrajOpt ships in the PyPI package tesseract-robotics-nanobind, whose wheel needs a newer C++
 runtime than Debian 12's; run this with an interpreter that loads it, with comoto installed:
@@ -169,6 +170,12 @@ def main():
         trajopt = TrajOpt(urdf, args.reference / "tesseract/support/urdf/lbr_iiwa_14_r820.srdf", centre)
         print(f"box of {BOX_SIZE} m at {np.round(centre, 3)}; straight-line clearance {clearance(robot, straight, obstacle):.3f} m")
         wide = (np.full(7, -2 * np.pi), np.full(7, 2 * np.pi))
+        # TrajOpt's problem has no time in it: the same in both setups, so solved once per size.
+        trajopt_runs = {}
+        for n in (20, 40):
+            t_whole, (trajectory, ok) = median_time(lambda: (lambda r: (r[0], (r[1], r[2])))(trajopt.plan(n)), args.runs)
+            t_setup, _ = median_time(lambda: (lambda r: (r[0], None))(trajopt.plan(n, max_iter=0)), args.runs)
+            trajopt_runs[n] = t_whole, max(t_whole - t_setup, 1e-9), trajectory, ok
         for title, duration, velocity in (("the paper's setup: no velocity limits", 1.9, None), ("the description's velocity limits", 2.5, "urdf")):
             print(f"\n{title}, {duration} s")
             print(f"{'':18s}{'median':>11s}{'clearance':>12s}{'objective':>11s}{'peak v/limit':>14s}  status")
@@ -180,9 +187,7 @@ def main():
                     return result.solve_time, result
 
                 t_comoto, result = median_time(run_comoto, args.runs)
-                t_whole, (trajectory, ok) = median_time(lambda: (lambda r: (r[0], (r[1], r[2])))(trajopt.plan(n)), args.runs)
-                t_setup, _ = median_time(lambda: (lambda r: (r[0], None))(trajopt.plan(n, max_iter=0)), args.runs)
-                t_optimizer = max(t_whole - t_setup, 1e-9)
+                t_whole, t_optimizer, trajectory, ok = trajopt_runs[n]
                 c_comoto, c_trajopt = clearance(robot, result.trajectory.positions, obstacle), clearance(robot, trajectory, obstacle)
                 timed = comoto.Trajectory(planner.times, trajectory, robot.joint_names)
                 v_comoto, v_trajopt = (t.peak_ratio(robot.velocity_limits).max() for t in (result.trajectory, timed))

@@ -112,7 +112,7 @@ def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
     # The shrinkage is the least-squares factor on the windows it was calibrated on: no other
     # factor fits them better.
     predictor = WindowPredictor(random_state=0, calibrate=False).fit(training[:45])
-    predictor._calibrate(*predictor._held_out(training, range(45), range(45, len(training))))
+    predictor._calibrate(*predictor._held_out([predictor._windows([m]) for m in training], range(45), range(45, len(training))))
     states, speeds, futures = predictor._windows(training[45:])
     mean, _ = predictor._predict_grid(states, speeds)
     truth = futures.reshape(len(futures), -1, 4, 3)

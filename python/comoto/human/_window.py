@@ -38,6 +38,11 @@ def _state(frames, lags):
     return np.concatenate([pose, *(x - frames[-1 - lag] for lag in lags)])
 
 
+def _stacked(windows, indices):
+    """The states, palm speeds and futures of the motions at ``indices``, one after another."""
+    return tuple(np.concatenate(parts) for parts in zip(*(windows[i] for i in indices)))
+
+
 def _future(frames, end, n_steps):
     """Displacements of the 12 columns from frame ``end - 1`` at the next ``n_steps`` grid times,
     the motion held at its last frame past its end."""
@@ -134,12 +139,15 @@ class WindowPredictor(BaseEstimator):
         rng = check_random_state(self.random_state)
         self._seed = int(rng.randint(2**31 - 1))
         self.speed_edges_, self.shrinkage_, self.scales_ = np.array([]), np.ones((1, self._n_steps + 1)), np.ones((1, self._n_steps + 1))
+        if self.calibrate and not (isinstance(self.calibration_folds, (int, np.integer)) and 2 <= self.calibration_folds <= len(motions)):
+            raise InputError(f"calibration_folds: expected 2 to {len(motions)} (one motion or more per fold), got {self.calibration_folds!r}")
+        # Each motion's windows, taken once for every model fitted on it.
+        windows = [self._windows([m]) for m in motions]
         if self.calibrate:
-            if not (isinstance(self.calibration_folds, (int, np.integer)) and 2 <= self.calibration_folds <= len(motions)):
-                raise InputError(f"calibration_folds: expected 2 to {len(motions)} (one motion or more per fold), got {self.calibration_folds!r}")
             folds = KFold(self.calibration_folds, shuffle=True, random_state=self._seed).split(motions)
-            self._calibrate(*map(np.concatenate, zip(*(self._held_out(motions, fit, held) for fit, held in folds))))
-        self._fit_model(motions)
+            self._calibrate(*map(np.concatenate, zip(*(self._held_out(windows, fit, held) for fit, held in folds))))
+        states, _, futures = _stacked(windows, range(len(motions)))
+        self._fit_model(states, futures)
         self.n_features_in_ = 12
         return self
 
@@ -151,8 +159,8 @@ class WindowPredictor(BaseEstimator):
         futures = np.array([_future(m.frames, e, self._n_steps) for m, e in ends])
         return states, speeds, futures
 
-    def _fit_model(self, motions):
-        states, _, futures = self._windows(motions)
+    def _fit_model(self, states, futures):
+        """Fit the PCAs and the mixture on windows' states and futures."""
         self.state_pca_ = make_pipeline(StandardScaler(), PCA(self.n_state_components, random_state=self._seed)).fit(states)
         self.future_pca_ = PCA(self.n_future_components, random_state=self._seed).fit(futures)
         z_state = self.state_pca_.transform(states)
@@ -163,11 +171,13 @@ class WindowPredictor(BaseEstimator):
         residual = (futures - self.future_pca_.inverse_transform(self.future_pca_.transform(futures))).reshape(len(futures), -1, 4, 3)
         self.residual_covariances_ = np.einsum("ntja,ntjb->tjab", residual, residual) / len(futures)
 
-    def _held_out(self, motions, fit, held):
+    def _held_out(self, windows, fit, held):
         """The palm speeds, predictions (neither shrunk nor scaled) and true futures of the
-        windows of the ``held`` motions, by a model fitted on the ``fit`` ones."""
-        self._fit_model([motions[i] for i in fit])
-        states, speeds, futures = self._windows([motions[i] for i in held])
+        windows of the ``held`` motions, by a model fitted on the ``fit`` ones (indices into
+        ``windows``, each motion's :meth:`_windows`)."""
+        states, _, futures = _stacked(windows, fit)
+        self._fit_model(states, futures)
+        states, speeds, futures = _stacked(windows, held)
         mean, covariance = self._predict_grid(states, speeds)
         return speeds, mean, covariance, futures.reshape(len(futures), -1, 4, 3)
 

@@ -85,16 +85,23 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
         t += period * max(1, int(np.ceil(command.step_time / period - 1e-9)))
     segments.append((end, active))
     sampled = t0 + np.arange(int(round(duration * person_hz)) + 1) / person_hz
-    commanded, commanded_velocities = np.zeros((len(sampled), robot.dof)), np.zeros((len(sampled), robot.dof))
-    begin = t0
-    for until, trajectory in segments:
-        inside = (sampled >= begin) & (sampled < until) if until < end else sampled >= begin
-        commanded[inside], commanded_velocities[inside] = trajectory(sampled[inside]), trajectory(sampled[inside], 1)
-        begin = until
+    commanded = _commanded(segments, sampled, t0, end)
     if simulation is not None:
         simulation.run(active, end + TIMESTEP)
         run = simulation.execution(loop.goal)
         times, positions, velocities = run.times, run.positions, run.velocities
     else:
-        run, times, positions, velocities = None, sampled, commanded, commanded_velocities
+        run, times, positions, velocities = None, sampled, commanded, _commanded(segments, sampled, t0, end, derivative=1)
     return ClosedLoopRun(times, positions, velocities, tuple(commands), np.array([until for until, _ in segments[:-1]]), int(misses), run, tuple(robot.joint_names), commanded)
+
+
+def _commanded(segments, times, t0, end, derivative=0):
+    """The commanded joint values (or their ``derivative``) at ``times``: each segment's command
+    ``(until when, trajectory)`` from the end of the one before."""
+    out = np.zeros((len(times), segments[0][1].positions.shape[1]))
+    begin = t0
+    for until, trajectory in segments:
+        inside = (times >= begin) & (times < until) if until < end else times >= begin
+        out[inside] = trajectory(times[inside], derivative)
+        begin = until
+    return out

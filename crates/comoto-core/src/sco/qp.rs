@@ -406,13 +406,20 @@ fn waypoint_form(problem: &Problem, form: spline::SegmentForm, k: usize, j: usiz
 fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     let (dof, n, dt) = (problem.robot().dof(), problem.n_timesteps(), problem.dt_s());
     let limits = problem.limits();
-    let mut forms: Vec<((Vec<(usize, f64)>, f64), f64, f64, usize)> = Vec::new();
+    let mut rows = Vec::new();
+    let mut add = |(form, offset): (Vec<(usize, f64)>, f64), lower: f64, upper: f64, group: usize| {
+        for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
+            if bound.is_finite() {
+                rows.push(LimitRow { form: form.iter().map(|&(i, c)| (i, sign * c)).collect(), offset: sign * offset, bound, group });
+            }
+        }
+    };
     let [after, before] = spline::position_controls(dt);
     for t in 1..n - 1 {
         for j in 0..dof {
             let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
             for form in [(vec![(t * dof + j, 1.0)], 0.0), waypoint_form(problem, before, t - 1, j), waypoint_form(problem, after, t, j)] {
-                forms.push((form, lower, upper, (t - 1) * dof + j));
+                add(form, lower, upper, (t - 1) * dof + j);
             }
         }
     }
@@ -420,13 +427,13 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
         for t in 1..n - 1 {
             for (j, v_max) in v.iter().enumerate() {
                 let bound = v_max * (1.0 - RATE_MARGIN);
-                forms.push((spline::knot_velocity(dof, n, dt, problem.start_velocity(), t, j), -bound, bound, RATES));
+                add(spline::knot_velocity(dof, n, dt, problem.start_velocity(), t, j), -bound, bound, RATES);
             }
         }
         for k in 0..n - 1 {
             for (j, v_max) in v.iter().enumerate() {
                 let bound = v_max * (1.0 - RATE_MARGIN);
-                forms.push((waypoint_form(problem, spline::velocity_control(dt), k, j), -bound, bound, RATES));
+                add(waypoint_form(problem, spline::velocity_control(dt), k, j), -bound, bound, RATES);
             }
         }
     }
@@ -435,17 +442,8 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
             for (j, a_max) in a.iter().enumerate() {
                 let bound = a_max * (1.0 - RATE_MARGIN);
                 for form in spline::acceleration_ends(dt) {
-                    forms.push((waypoint_form(problem, form, k, j), -bound, bound, RATES));
+                    add(waypoint_form(problem, form, k, j), -bound, bound, RATES);
                 }
-            }
-        }
-    }
-    let mut rows = Vec::new();
-    for ((form, offset), lower, upper, group) in forms {
-        for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
-            if bound.is_finite() {
-                let form = form.iter().map(|&(i, c)| (i, sign * c)).collect();
-                rows.push(LimitRow { form, offset: sign * offset, bound, group });
             }
         }
     }
