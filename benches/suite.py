@@ -22,8 +22,9 @@ import comoto
 from comoto.human import ReachPredictor, Skeleton, load_recorded, synthetic
 from comoto.scenarios import paper_scenarios
 
-#: Tight stopping rules of the quality reference.
-TIGHT = {"min_approx_improve": 1e-9, "min_approx_improve_frac": 1e-9}
+#: The quality reference: tight stopping rules, and iterations enough for them (with TrajOpt's
+#: 40 per penalty iteration, 9 of the 20 reference solves at T = 100 stopped at the limit).
+TIGHT = {"min_approx_improve": 1e-9, "min_approx_improve_frac": 1e-9, "max_iter": 200}
 
 #: What the person attends to and the goals an observer considers: those of the paper's scenes.
 _SCENE = paper_scenarios()[1]
@@ -116,14 +117,15 @@ def summary(records, reference, timesteps):
     if not rows:
         return None
     times = np.array([r["time"] for r, _ in rows]) * 1e3
-    gap = np.array([(r["objective"] - ref["objective"]) / abs(ref["objective"]) for r, ref in rows]) * 100
+    # Against a reference that converged: one that did not is no bound on the objective.
+    gap = np.array([(r["objective"] - ref["objective"]) / abs(ref["objective"]) for r, ref in rows if ref["status"] == "Converged"]) * 100
     return {
         "problems": len(rows), "median ms": np.median(times), "p95 ms": np.percentile(times, 95), "max ms": times.max(),
         "iterations": np.median([r["iterations"] for r, _ in rows]), "QPs": np.median([r["qps"] for r, _ in rows]),
         "Clarabel %": 100 * sum(r["qp"] for r, _ in rows) / sum(r["time"] for r, _ in rows),
         "converged %": 100 * np.mean([r["status"] == "Converged" for r, _ in rows]),
         "limits active %": 100 * np.mean([r["active"] for r, _ in rows]),
-        "gap <= 0.5 %": 100 * np.mean(gap <= 0.5), "mean gap %": gap.mean(), "max gap %": gap.max(),
+        "references converged": len(gap), "gap <= 0.5 %": 100 * np.mean(gap <= 0.5), "mean gap %": gap.mean(), "max gap %": gap.max(),
         "reference ms": np.median([ref["time"] for _, ref in rows]) * 1e3,
     }
 
