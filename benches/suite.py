@@ -6,9 +6,9 @@ Each problem draws a start and a goal within the position limits that the veloci
 within the horizon (no joint needs more than 60 % of the horizon at its speed limit), a person
 (a synthetic reach, or a recorded one with --data, predicted from its first second by the reach
 predictor, placed in front of the robot with a random shift) and, for one problem in four, a box
-or a sphere on the nominal's path. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <= 15 ms;
-at T = 100: median <= 20 ms; the objective within 0.5 % of the reference on 95 % of the problems
-and never 2 % above it.
+or a sphere on the nominal's path, clear of the arm at the start and the goal. Targets at T = 20:
+median <= 2 ms, p95 <= 5 ms, max <= 15 ms; at T = 100: median <= 20 ms; the objective within
+0.5 % of the reference on 95 % of the problems and never 2 % above it.
 
 Run: python benches/suite.py [--data ../shared/data/luo_berenson_reaching/trajectories] [--seed 0]
 """
@@ -55,6 +55,12 @@ def draw_pair(robot, rng, horizon, margin=0.05, share=0.6):
             return start, goal
 
 
+def clearance(q, obstacle):
+    """The distance from the arm at ``q`` to ``obstacle`` (every link has a collision shape but
+    the tool frame)."""
+    return min(_ROBOT.signed_distance(q, link, obstacle).distance for link in _ROBOT.link_names if link != _ROBOT.tip_link)
+
+
 def make_suite(seed=0, n20=100, n100=20, data=None):
     """The suite's problems, and the kinds of people they hold."""
     rng = np.random.default_rng(seed)
@@ -75,11 +81,15 @@ def make_suite(seed=0, n20=100, n100=20, data=None):
         human = comoto.HumanPrediction(predicted.times, scenario.to_base(predicted.means), predicted.covariances)
         start, goal = draw_pair(robot, rng, (timesteps - 1) * dt)
         obstacles = []
-        if k % 4 == 3:
-            problem = Problem(timesteps, dt, start, goal, human, [])
-            planner = planners.setdefault(timesteps, planner_for(problem))
+        while k % 4 == 3:
+            planner = planners.setdefault(timesteps, planner_for(Problem(timesteps, dt, start, goal, human, [])))
             middle = robot.fk(planner.nominal(start, goal).trajectory(0.5 * (timesteps - 1) * dt), "tool0")[:3, 3]
             obstacles = [comoto.Box([0.1, 0.1, 0.1], middle) if k % 8 == 3 else comoto.Sphere(0.05, middle)]
+            # The start and goal are fixed: an obstacle within the clearance of either leaves no
+            # motion that keeps it.
+            if min(clearance(q, obstacles[0]) for q in (start, goal)) > planner.d_safe:
+                break
+            start, goal = draw_pair(robot, rng, (timesteps - 1) * dt)
         problems.append(Problem(timesteps, dt, start, goal, human, obstacles))
     return problems, ("recorded" if data else "synthetic")
 

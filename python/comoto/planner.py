@@ -163,6 +163,8 @@ class Planner:
         self.limits = {"lower": np.array(lower, dtype=float), "upper": np.array(upper, dtype=float),
                        "velocity": None if velocity is None else np.array(velocity), "acceleration": None if acceleration is None else np.array(acceleration)}
         """The limits in force, as keyword arguments of :meth:`Trajectory.check_limits`."""
+        self.d_safe = float(d_safe)
+        """Clearance kept from obstacles (m)."""
         self._core = _core.Planner(robot._core, self.timesteps, self.dt, list(map(float, lower)), list(map(float, upper)), velocity,
                                    acceleration, float(d_safe), int(collision_substeps), legibility, visibility_scale, sco)
 
