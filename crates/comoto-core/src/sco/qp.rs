@@ -11,8 +11,8 @@
 //! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
 //! points of every segment, linear in the waypoints: each side of each is a [`LimitRow`], built
 //! once per problem. Position limits are rows only at the knots within reach of one ([`GUARD`]
-//! trust sizes), or that a step has pushed past one; once guarded, a knot stays so for the rest
-//! of the solve, which keeps the pattern.
+//! trust sizes, at most [`GUARD_CAP`]), or that a step has pushed past one; once guarded, a knot
+//! stays so for the rest of the solve, which keeps the pattern.
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about a third of a
 //! subproblem at T = 20. Each thread keeps the last solver it built ([`SPARE`]), so the next solve
@@ -37,6 +37,14 @@ use crate::spline;
 /// (`cargo bench --bench suite`) than carrying the rows early: 0.5 against 2 took the T = 20
 /// median from 8.4 to 6.2 ms.
 const GUARD: f64 = 0.5;
+
+/// ...and at most this far (rad or m). Trust sizes grow on every accepted step, to several radians
+/// late in a solve with obstacles, where [`GUARD`] trust sizes took in every knot: an obstacle
+/// problem's subproblems grew from 580 rows to 1302 and from 10 to 18 interior-point iterations.
+/// Capped, the Python suite (`benches/suite.py`) takes 8 % fewer interior-point iterations and
+/// a third less of their work (rows times iterations), at the same objectives; its T = 20 p95
+/// went from 34 to 31 ms and its max from 58 to 49 ms.
+const GUARD_CAP: f64 = 0.1;
 
 /// A sparsity pattern in CSC form and where each assembled entry goes in it (duplicates add up).
 struct Pattern {
@@ -229,7 +237,7 @@ impl Qp {
     /// respect the problem's limits.
     pub fn solve(&mut self, model: &ConvexModel, x: &[f64], trust: f64) -> QpOutcome {
         for row in &self.limits {
-            if row.group != RATES && row.slack(x) < GUARD * trust {
+            if row.group != RATES && row.slack(x) < (GUARD * trust).min(GUARD_CAP) {
                 self.guarded[row.group] = true;
             }
         }
