@@ -62,6 +62,30 @@ def test_separation_of_known_sphere_models():
     assert metrics.separation(human, robot)[0] == pytest.approx(0.55 - 0.20 - 0.15)
 
 
+def brute_force_separation(human, robot):
+    """The sphere models' separation by every pair of spheres, one sample at a time."""
+    segments = tuple((i, i + 1) for i in range(robot.shape[1] - 1))
+    out = []
+    for h, r in zip(human, robot):
+        hs = [(h[a] + k / n * (h[b] - h[a]), radius) for (a, b), n, radius in zip(metrics.HUMAN_SEGMENTS, metrics.HUMAN_SPHERES, metrics.HUMAN_RADII)
+              for k in range(n)]
+        rs = [r[a] + k / metrics.ROBOT_SPHERES * (r[b] - r[a]) for a, b in segments for k in range(metrics.ROBOT_SPHERES)]
+        out.append(min(np.linalg.norm(c - rc) - radius for c, radius in hs for rc in rs) - metrics.ROBOT_RADIUS)
+    return np.array(out)
+
+
+def test_separation_matches_every_pair_of_spheres(rng):
+    # Far apart, interleaved, and degenerate: coincident robot points, a zero-length human
+    # segment, parallel segments.
+    human = rng.normal(size=(24, 11, 3)) * 0.3
+    robot = rng.normal(size=(24, 7, 3)) * 0.3 + np.repeat([[0.0, 0.0, 0.0], [1.5, 0.5, 0.0]], 12, axis=0)[:, None]
+    robot[:4, 3] = robot[:4, 2]
+    human[4:8, 1] = human[4:8, 0]
+    robot[8:12, 1:4] = robot[8:12, :1] + np.array([[1.0, 0, 0], [2.0, 0, 0], [3.0, 0, 0]])
+    human[8:12, 2] = human[8:12, 1] + [1.0, 0.0, 0.0]
+    np.testing.assert_allclose(metrics.separation(human, robot), brute_force_separation(human, robot), rtol=0, atol=1e-12)
+
+
 def test_visibility_angle_and_dst_percentages():
     head = np.array([[0.0, 0.0, 1.0]])
     target = np.array([1.0, 0.0, 1.0])

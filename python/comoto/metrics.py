@@ -5,7 +5,6 @@ end."""
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.distance import cdist
 
 from . import _core
 
@@ -66,21 +65,57 @@ GOAL_TOLERANCE = 1e-3
 HUMAN_HZ = 100.0
 
 
-def _spheres(points, pairs, counts):
-    """Sphere centres along segments: a + i (b - a) / n, i = 0..n-1, for points (..., P, 3)."""
-    centres = [points[..., a, None, :] + (np.arange(n)[:, None] / n) * (points[..., b, None, :] - points[..., a, None, :])
-               for (a, b), n in zip(pairs, counts)]
-    return np.concatenate(centres, axis=-2)
+def _segment_distances(p0, p1, q0, q1):
+    """Distances between segments ``p0 p1`` (..., P, 3) and ``q0 q1`` (..., Q, 3), every pair:
+    (..., P, Q) (the closest points clamped to both segments, as in Ericson's Real-Time Collision
+    Detection, 5.1.9)."""
+    d1, d2 = (p1 - p0)[..., :, None, :], (q1 - q0)[..., None, :, :]
+    r = p0[..., :, None, :] - q0[..., None, :, :]
+    a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
+    b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
+    tiny = 1e-18
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denominator = a * e - b * b
+        s = np.where(denominator > tiny, np.clip((b * f - c * e) / denominator, 0.0, 1.0), 0.0)
+        t = np.where(e > tiny, (b * s + f) / e, 0.0)
+        # Past an end of the second segment: clamp there and find the first's closest point again.
+        s = np.where(t < 0.0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s))
+        s = np.where(a > tiny, s, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm(r + s[..., None] * d1 - t[..., None] * d2, axis=-1)
+
+
+def _fractions(counts):
+    """Where the sphere centres of segments of ``counts`` spheres sit along them, padded with the
+    last: (S, max(counts))."""
+    return np.array([np.minimum(np.arange(max(counts)), n - 1) / n for n in counts])
 
 
 def separation(human, robot_points):
     """Separation distance of the sphere models per sample: human skeletons (K, 11, 3) and robot
-    body points (K, 7, 3) -> (K,); negative when spheres overlap."""
-    human_centres = _spheres(human, HUMAN_SEGMENTS, HUMAN_SPHERES)
-    human_radii = np.repeat(HUMAN_RADII, HUMAN_SPHERES)
+    body points (K, 7, 3) -> (K,); negative when spheres overlap.
+
+    Every sphere centre lies on its segment, within a spacing of any point of it: two segments'
+    spheres are no closer than the segments, and the closest are within both spacings of that.
+    Only the segment pairs that these bounds cannot rule out are measured sphere by sphere (the
+    closed loop checks a few dozen samples 20 times a second).
+    """
+    human, robot_points = np.asarray(human, dtype=float), np.asarray(robot_points, dtype=float)
     robot_pairs = tuple((i, i + 1) for i in range(robot_points.shape[1] - 1))
-    robot_centres = _spheres(robot_points, robot_pairs, (ROBOT_SPHERES,) * len(robot_pairs))
-    return np.array([(cdist(h, r) - human_radii[:, None]).min() for h, r in zip(human_centres, robot_centres)]) - ROBOT_RADIUS
+    radii = np.asarray(HUMAN_RADII)
+    (ha, hb), (ra, rb) = (np.array(pairs).T for pairs in (HUMAN_SEGMENTS, robot_pairs))
+    h0, hd = human[:, ha], human[:, hb] - human[:, ha]
+    r0, rd = robot_points[:, ra], robot_points[:, rb] - robot_points[:, ra]
+    lower = _segment_distances(h0, h0 + hd, r0, r0 + rd) - radii[:, None]
+    spacing = (np.linalg.norm(hd, axis=-1) / np.asarray(HUMAN_SPHERES))[:, :, None] + (np.linalg.norm(rd, axis=-1) / ROBOT_SPHERES)[:, None, :]
+    upper = (lower + spacing).min(axis=(1, 2))
+    k, i, j = np.nonzero(lower <= upper[:, None, None])
+    hc = h0[k, i, None] + _fractions(HUMAN_SPHERES)[i, :, None] * hd[k, i, None]
+    rc = r0[k, j, None] + _fractions((ROBOT_SPHERES,))[0, :, None] * rd[k, j, None]
+    gaps = hc[:, :, None, :] - rc[:, None, :, :]
+    best = np.full(len(human), np.inf)
+    np.minimum.at(best, k, np.sqrt((gaps * gaps).sum(-1).min(axis=(1, 2))) - radii[i])
+    return best - ROBOT_RADIUS
 
 
 def pad_human(frames, n=MIN_SAMPLES):
