@@ -2,7 +2,6 @@
 inputs (time alone for the reach library, a motion's current state for the window predictor)."""
 
 import numpy as np
-from scipy.special import logsumexp
 
 
 def gmr(weights, means, covariances, inputs, cov_mode="calinon"):
@@ -22,7 +21,9 @@ def gmr(weights, means, covariances, inputs, cov_mode="calinon"):
     solved = np.linalg.solve(sii[None], diff[..., None])[..., 0]  # sii^-1 (input - mean), (n, K, d)
     log_det = np.linalg.slogdet(sii)[1]
     log_beta = np.log(weights) - 0.5 * (d * np.log(2 * np.pi) + log_det + np.einsum("nkd,nkd->nk", diff, solved))
-    beta = np.exp(log_beta - logsumexp(log_beta, axis=1, keepdims=True))  # (n, K)
+    # numpy's ufunc reduction, not scipy.special.logsumexp: the same values, and scipy's
+    # array-API dispatch took 0.1 ms per call, most of a prediction's time with it.
+    beta = np.exp(log_beta - np.logaddexp.reduce(log_beta, axis=1, keepdims=True))  # (n, K)
     component_means = mx[None] + np.einsum("kad,nkd->nka", sxi, solved)  # (n, K, D-d)
     component_covariances = sxx - sxi @ np.linalg.solve(sii, np.swapaxes(sxi, 1, 2))  # (K, D-d, D-d)
     mean = np.einsum("nk,nka->na", beta, component_means)

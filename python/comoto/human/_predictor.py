@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 from scipy.linalg import solve_banded
-from scipy.special import logsumexp
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sklearn.mixture import GaussianMixture
@@ -35,12 +34,12 @@ def _rows(frames, columns, step=1):
 def log_density(gmm, rows):
     """``gmm.score_samples(rows)`` of a fitted full-covariance mixture, from its precision Cholesky
     factors directly: the same numbers without scikit-learn's per-call validation, which took
-    most of a prediction's time."""
+    most of a prediction's time (and summed by numpy's ufunc reduction, as in ``gmr``)."""
     chol = gmm.precisions_cholesky_  # (K, D, D): precision_k = chol_k chol_k'
     y = np.einsum("nd,kde->kne", rows, chol) - np.einsum("kd,kde->ke", gmm.means_, chol)[:, None]
     log_det = np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
     log_prob = -0.5 * (rows.shape[1] * np.log(2 * np.pi) + np.sum(y * y, axis=2)) + (log_det + np.log(gmm.weights_))[:, None]
-    return logsumexp(log_prob, axis=0)
+    return np.logaddexp.reduce(log_prob, axis=0)
 
 
 def _score(gmm, rows):
@@ -250,6 +249,11 @@ class ReachPredictor(BaseEstimator):
     def predict_arm(self, observed):
         """Mean ``(n, 4, 3)`` and covariance ``(n, 4, 3, 3)`` of the arm at 100 Hz from the last
         observed frame to the predicted end of the motion, starting at the last observation."""
+        return self._arm(observed)
+
+    def _arm(self, observed, samples=None):
+        """:meth:`predict_arm` at ``samples`` (100 Hz samples from the last observation, the
+        first 0; those past the predicted end are the end), or at every sample to the end."""
         self._check_fitted()
         frames = self._observed(observed)
         c = self.classes_[int(np.argmax(self._class_scores(frames)))]
@@ -258,7 +262,7 @@ class ReachPredictor(BaseEstimator):
         start = len(frames)
         end = int(np.floor(c["palm"].mean_length))
         end = end if end > start else start + 100
-        tau = np.arange(start, end + 1, dtype=float)
+        tau = start + (np.arange(end - start + 1) if samples is None else np.minimum(samples, end - start)).astype(float)
         gmm = arm.gmm
         mean, covariance = gmr(gmm.weights_, gmm.means_, gmm.covariances_, tau, self.cov_mode)
         mean += frames[-1] - mean[0]
@@ -276,10 +280,10 @@ class ReachPredictor(BaseEstimator):
             raise InputError(f"dt: must be a positive multiple of {1 / RATE_HZ:g} s, got {dt!r}")
         if not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise InputError(f"horizon: expected a positive integer, got {horizon!r}")
-        mean, covariance = self.predict_arm(observed)
-        index = np.minimum(np.arange(horizon) * int(round(step)), len(mean) - 1)
+        # Only the samples asked for: the regression and the covariance floor are per sample.
+        mean, covariance = self._arm(observed, np.arange(horizon) * int(round(step)))
         skeleton = self.skeleton or Skeleton()
-        return HumanPrediction(np.arange(horizon) * dt, skeleton.extend_means(mean[index]), skeleton.extend_covariances(covariance[index]))
+        return HumanPrediction(np.arange(horizon) * dt, skeleton.extend_means(mean), skeleton.extend_covariances(covariance))
 
     # -- persistence -----------------------------------------------------------------------
 
