@@ -179,6 +179,23 @@ def test_cost_points_are_the_papers_for_the_iiwa():
     np.testing.assert_allclose(heights, [0.1575, 0.36, 0.5645, 0.78, 0.9645, 1.18, 1.261], atol=1e-12)
 
 
+def test_points_in_links_match_yourdfpy_and_refuse_bad_input(rng):
+    robot = comoto.Robot.iiwa14()
+    urdf = kinematics_only(comoto.Robot.iiwa14_urdf_path())
+    points = robot.cost_points() + [("tool0", np.array([0.01, -0.02, 0.03]))]
+    q = random_configurations(robot, rng, 20)
+    located = robot.points(q, points)
+    assert located.shape == (20, len(points), 3)
+    for qk, row in zip(q, located):
+        urdf.update_cfg(dict(zip(robot.joint_names, qk)))
+        expected = [(urdf.get_transform(link, "base_link") @ np.append(offset, 1.0))[:3] for link, offset in points]
+        np.testing.assert_allclose(row, expected, atol=1e-9)
+    for bad, error, message in [(q[0], comoto.InputError, "2 dimension"), (q[:, :6], comoto.InputError, r"shape \(n, 7\)"),
+                                (np.full((2, 7), np.nan), comoto.InputError, "NaN"), (q, comoto.UnknownLinkError, "nope")]:
+        with pytest.raises(error, match=message):
+            robot.points(bad, [("nope", (0.0, 0.0, 0.0))] if error is comoto.UnknownLinkError else points)
+
+
 def test_fk_of_one_link_and_repr():
     robot = comoto.Robot.iiwa14()
     pose = robot.fk(np.zeros(7), "tool0")

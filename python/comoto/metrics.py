@@ -133,12 +133,8 @@ def robot_timeline(trajectory, n_samples):
 
 def body_points(robot, points, q):
     """Robot body points (len(q), P, 3) and end effector (len(q), 3) for configurations q."""
-    body, ee = [], []
-    for qk in q:
-        frames = robot.fk(qk)
-        body.append([frames[link][:3, :3] @ offset + frames[link][:3, 3] for link, offset in points])
-        ee.append(frames[robot.tip_link][:3, 3])
-    return np.array(body), np.array(ee)
+    located = robot.points(q, list(points) + [(robot.tip_link, np.zeros(3))])
+    return located[:, :-1], located[:, -1]
 
 
 def angles(target, head, ee):

@@ -179,6 +179,15 @@ class Robot:
             return dict(zip(self._core.link_names, frames))
         return frames[self._core.link_index(self._link(link))]
 
+    def points(self, q, points):
+        """Base-frame positions ``(K, P, 3)`` of ``points``, each ``(link name, offset (3,) in that
+        link)`` as :meth:`cost_points` gives them, at every configuration of ``q`` ``(K, dof)``."""
+        q = as_float_array(q, "q", shape=(None, self.dof))
+        named = []
+        for i, (link, offset) in enumerate(points):
+            named.append((self._link(link), tuple(as_float_array(offset, f"points[{i}] offset", shape=(3,)))))
+        return self._core.points(q, named)
+
     def jacobian(self, q, link, point=(0.0, 0.0, 0.0)):
         """The 6 x dof geometric Jacobian of ``point`` (in ``link``'s frame) at ``q``: linear
         velocity rows first, then the link's angular velocity, both in the base frame."""

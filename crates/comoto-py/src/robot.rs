@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use comoto_core::{IkSettings, PackageMap, Robot, UrdfOptions};
 use nalgebra::Point3;
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{guarded, isometry, matrix, py_err};
@@ -105,6 +105,24 @@ impl PyRobot {
     fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
         let frames = guarded(|| self.inner.fk(&vector(q)))?;
         Ok(frames.iter().map(|f| matrix(py, f)).collect())
+    }
+
+    /// Base-frame positions of `points` (each a link and an offset in its frame) at every row of
+    /// `q` (K x dof): K x P x 3, one forward kinematics per row.
+    fn points<'py>(&self, py: Python<'py>, q: PyReadonlyArray2<'py, f64>, points: Vec<(String, [f64; 3])>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let links = points.iter().map(|(name, _)| self.inner.link_index(name)).collect::<Result<Vec<_>, _>>().map_err(py_err)?;
+        let q = q.as_array();
+        let mut out = Array3::zeros((q.nrows(), points.len(), 3));
+        for (k, row) in q.rows().into_iter().enumerate() {
+            let frames = guarded(|| self.inner.fk(&row.to_vec()))?;
+            for (p, (&link, (_, offset))) in links.iter().zip(&points).enumerate() {
+                let x = frames[link] * Point3::from(*offset);
+                for c in 0..3 {
+                    out[(k, p, c)] = x[c];
+                }
+            }
+        }
+        Ok(out.into_pyarray(py))
     }
 
     /// The 6 x dof geometric Jacobian (linear rows first) of `point`, fixed in `link`.
