@@ -8,7 +8,7 @@ from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
 import comoto
-from comoto.human import ConstantPosition, Motion, WindowPredictor, synthetic
+from comoto.human import REACH_SPEED, ConstantPosition, Motion, WindowPredictor, synthetic
 
 CHI2_95 = chi2.ppf(0.95, 3)
 
@@ -89,13 +89,13 @@ def test_a_person_at_rest_holding_or_reaching_again_gets_a_sensible_prediction(t
 
 def test_calibrated_ellipsoids_cover_95_percent_of_unseen_motion(training):
     def coverage(predictor):
-        # Windows ending while the palm moves (over 5 mm in the last 0.1 s): in the synthetic
-        # holds the errors are below the 1 mm covariance floor, which covers them all whatever
-        # the calibration.
+        # Windows ending while the palm moves (faster than REACH_SPEED over the last 0.1 s): in
+        # the synthetic holds the errors are below the 1 mm covariance floor, which covers them
+        # all whatever the calibration.
         inside = []
         for motion in synthetic(30, seed=123):
             for end in range(100, motion.n_frames, 10):
-                if np.linalg.norm(motion.frames[end - 1, 9:12] - motion.frames[end - 11, 9:12]) < 0.005:
+                if np.linalg.norm(motion.frames[end - 1, 9:12] - motion.frames[end - 11, 9:12]) < 0.1 * REACH_SPEED:
                     continue
                 prediction = predictor.predict(motion.frames[:end], horizon=20, dt=0.1)
                 truth = motion.joints[np.minimum(end - 1 + 10 * np.arange(1, 20), motion.n_frames - 1)]

@@ -65,12 +65,12 @@ GOAL_TOLERANCE = 1e-3
 HUMAN_HZ = 100.0
 
 
-def _segment_distances(p0, p1, q0, q1):
-    """Distances between segments ``p0 p1`` (..., P, 3) and ``q0 q1`` (..., Q, 3), every pair:
-    (..., P, Q) (the closest points clamped to both segments, as in Ericson's Real-Time Collision
-    Detection, 5.1.9)."""
-    d1, d2 = (p1 - p0)[..., :, None, :], (q1 - q0)[..., None, :, :]
-    r = p0[..., :, None, :] - q0[..., None, :, :]
+def _segment_distances(p, u, q, v):
+    """Distances between the segments from ``p`` along ``u`` (..., P, 3) and from ``q`` along
+    ``v`` (..., Q, 3), every pair: (..., P, Q) (the closest points clamped to both segments, as in
+    Ericson's Real-Time Collision Detection, 5.1.9)."""
+    d1, d2 = u[..., :, None, :], v[..., None, :, :]
+    r = p[..., :, None, :] - q[..., None, :, :]
     a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
     b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
     tiny = 1e-18
@@ -85,10 +85,10 @@ def _segment_distances(p0, p1, q0, q1):
     return np.linalg.norm(r + s[..., None] * d1 - t[..., None] * d2, axis=-1)
 
 
-def _fractions(counts):
-    """Where the sphere centres of segments of ``counts`` spheres sit along them, padded with the
-    last: (S, max(counts))."""
-    return np.array([np.minimum(np.arange(max(counts)), n - 1) / n for n in counts])
+#: Where the sphere centres of each human segment sit along it, padded with the last to the most
+#: spheres of a segment; and those of every robot segment.
+_HUMAN_FRACTIONS = np.array([np.minimum(np.arange(max(HUMAN_SPHERES)), n - 1) / n for n in HUMAN_SPHERES])
+_ROBOT_FRACTIONS = np.arange(ROBOT_SPHERES) / ROBOT_SPHERES
 
 
 def separation(human, robot_points):
@@ -106,12 +106,12 @@ def separation(human, robot_points):
     (ha, hb), (ra, rb) = (np.array(pairs).T for pairs in (HUMAN_SEGMENTS, robot_pairs))
     h0, hd = human[:, ha], human[:, hb] - human[:, ha]
     r0, rd = robot_points[:, ra], robot_points[:, rb] - robot_points[:, ra]
-    lower = _segment_distances(h0, h0 + hd, r0, r0 + rd) - radii[:, None]
+    lower = _segment_distances(h0, hd, r0, rd) - radii[:, None]
     spacing = (np.linalg.norm(hd, axis=-1) / np.asarray(HUMAN_SPHERES))[:, :, None] + (np.linalg.norm(rd, axis=-1) / ROBOT_SPHERES)[:, None, :]
     upper = (lower + spacing).min(axis=(1, 2))
     k, i, j = np.nonzero(lower <= upper[:, None, None])
-    hc = h0[k, i, None] + _fractions(HUMAN_SPHERES)[i, :, None] * hd[k, i, None]
-    rc = r0[k, j, None] + _fractions((ROBOT_SPHERES,))[0, :, None] * rd[k, j, None]
+    hc = h0[k, i, None] + _HUMAN_FRACTIONS[i, :, None] * hd[k, i, None]
+    rc = r0[k, j, None] + _ROBOT_FRACTIONS[:, None] * rd[k, j, None]
     gaps = hc[:, :, None, :] - rc[:, None, :, :]
     best = np.full(len(human), np.inf)
     np.minimum.at(best, k, np.sqrt((gaps * gaps).sum(-1).min(axis=(1, 2))) - radii[i])

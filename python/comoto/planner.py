@@ -166,7 +166,7 @@ class Planner:
         self.d_safe = float(d_safe)
         """Clearance kept from obstacles (m)."""
         self._core = _core.Planner(robot._core, self.timesteps, self.dt, list(map(float, lower)), list(map(float, upper)), velocity,
-                                   acceleration, float(d_safe), int(collision_substeps), legibility, visibility_scale, sco)
+                                   acceleration, self.d_safe, int(collision_substeps), legibility, visibility_scale, sco)
 
     def with_settings(self, **changes):
         """A planner for the same robot with the settings of this one, except ``changes`` (any
