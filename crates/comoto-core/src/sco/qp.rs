@@ -2,11 +2,15 @@
 //! pattern stays the same the solver is kept and only its values change between steps.
 //!
 //! The trust region is proximal: the objective gains `sum_i lambda_i delta_i^2 / 2` with
-//! `lambda_i = max(|g_i|, 1e-2 max_k |g_k|) / s`, so that against a linear model each variable
-//! moves by at most the trust size `s`, as in TrajOpt's box `|delta|_inf <= s`. This departs from
-//! TrajOpt (and the spec) on purpose: a box puts two rows per variable in the subproblem and
+//! `lambda_i = max(|g_i| / s - h_ii, 1e-2 max_k |g_k| / s)`, `h_ii` the model's own curvature
+//! along variable `i`, so that each variable alone moves by at most the trust size `s`, as in
+//! TrajOpt's box `|delta|_inf <= s`, and by its Newton step where that is shorter. This departs
+//! from TrajOpt (and the spec) on purpose: a box puts two rows per variable in the subproblem and
 //! every step on its boundary, and Clarabel then needs about ten interior-point iterations; with
-//! no rows near their bounds it needs one or two.
+//! no rows near their bounds it needs one or two. Damping by the gradient alone (no `- h_ii`)
+//! shortened the Newton steps too, and took 15 % more subproblems on the suite
+//! (`benches/suite.py`), 7 % of them ending more than 0.5 % above a tight-tolerance solve
+//! against 4 %.
 //!
 //! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
 //! points of every segment, linear in the waypoints: each side of each is a [`LimitRow`], built
@@ -335,13 +339,14 @@ impl Qp {
                 }
             }
         }
-        // The proximal trust term, scaled by the model's (sub)gradient.
+        // The proximal trust term, scaled by the model's (sub)gradient, less its curvature.
         let gradient = model.gradient_at_zero();
         let free = &gradient[dof..dof + n_free];
         let largest = free.iter().fold(0.0_f64, |a, g| a.max(g.abs()));
         let floor = if largest > 0.0 { 1e-2 * largest } else { 1.0 };
         for (i, g) in free.iter().enumerate() {
-            self.p.push(i, i, g.abs().max(floor) / trust);
+            let curvature = model.hessian_block(i / dof + 1)[(i % dof, i % dof)];
+            self.p.push(i, i, (g.abs() / trust - curvature).max(floor / trust));
         }
         self.q.extend_from_slice(&model.gradient[dof..dof + n_free]);
         self.q.extend(model.hinges.iter().map(|h| h.weight));
