@@ -112,7 +112,7 @@ class Planner:
     max_iter : int, optional
         SQP iterations per penalty iteration (TrajOpt's {_SETTINGS["max_iter"]} by default).
     trust_box_size : float, optional
-        Initial trust size (rad): how far a joint may move against a linear model in one step
+        Initial trust size (rad): how far one step may move a joint, whatever the model's curvature
         (TrajOpt's {_SETTINGS["trust_box_size"]:g} by default).
     min_approx_improve, min_approx_improve_frac : float, optional
         Stop when a step's model promises less improvement than this, or than this fraction of

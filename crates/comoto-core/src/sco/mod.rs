@@ -22,7 +22,8 @@ pub struct ScoSettings {
     pub max_iter: usize,
     /// Penalty iterations (each multiplies the merit coefficient).
     pub max_merit_coeff_increases: usize,
-    /// Initial trust size (rad): how far a joint may move against a linear model.
+    /// Initial trust size (rad): how far one step may move a joint, whatever the model's curvature
+    /// along it (the `qp` module's proximal damping).
     pub trust_box_size: f64,
     /// Trust size factor after a rejected step.
     pub trust_shrink_ratio: f64,
