@@ -15,6 +15,17 @@ use crate::trajectory::TrajectoryState;
 use crate::{Error, Result};
 use qp::{Qp, QpOutcome};
 
+/// The penalty coefficient starts at no less than this share of the objective at the start.
+/// TrajOpt's 20 is in its costs' units; CoMOTO's objective is about 1e4 at the authors' weights, so
+/// its first penalty rounds left the constraints out of account: the steps went into an obstacle
+/// that the nominal cleared and were brought out again at 100 and 1000 times the coefficient. On
+/// the suite (`benches/suite.py`, the obstacle problems) the T = 20 p95 went from 27-34 to 22 ms
+/// and the max from 49-55 to 36 ms, the T = 100 problem that ended with its constraint violated
+/// converged, and the objectives stayed as near the tight-tolerance solves (97 % within 0.5 %,
+/// against 96 %). The T = 100 obstacle problems took 70 subproblems against 62, that one's 19
+/// among them. A share of 0.1 took the T = 20 quality to 91 %; 0.003 and 0.03 did no better.
+const MIN_PENALTY_SHARE: f64 = 0.01;
+
 /// Settings of the optimizer; the defaults are TrajOpt's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoSettings {
@@ -38,7 +49,8 @@ pub struct ScoSettings {
     pub min_approx_improve_frac: f64,
     /// A step is accepted when the true improvement is at least this fraction of the model's.
     pub improve_ratio_threshold: f64,
-    /// Initial penalty coefficient of constraint terms.
+    /// Initial penalty coefficient of constraint terms (at least [`MIN_PENALTY_SHARE`] of the
+    /// objective at the start).
     pub initial_merit_error_coeff: f64,
     /// Factor of the penalty coefficient between penalty iterations.
     pub merit_coeff_increase_ratio: f64,
@@ -277,10 +289,10 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     let mut qp = Qp::new(problem, settings.qp_max_iter);
 
     let mut trust = settings.trust_box_size;
-    let mut mu = settings.initial_merit_error_coeff;
     let (mut iterations, mut qp_solves) = (0, 0);
     let mut status = ScoStatus::ConstraintsViolated;
     let (mut costs, mut violation) = merit_parts(problem, &state);
+    let mut mu = settings.initial_merit_error_coeff.max(MIN_PENALTY_SHARE * costs.abs());
     if let Some(term) = non_finite_term(problem, &state) {
         return Ok(unsolved(problem, x, ScoStatus::NonFinite(format!("the {term} term is not finite at the initial trajectory")), &mut state, started));
     }
