@@ -8,8 +8,8 @@
 //! from TrajOpt (and the spec) on purpose: a box puts two rows per variable in the subproblem and
 //! every step on its boundary, and Clarabel then needs about ten interior-point iterations; with
 //! no rows near their bounds it needs one or two. Damping by the gradient alone (no `- h_ii`)
-//! shortened the Newton steps too, and took 15 % more subproblems on the suite
-//! (`benches/suite.py`), 7 % of them ending more than 0.5 % above a tight-tolerance solve
+//! shortened the Newton steps too: on the suite (`benches/suite.py`) it took 15 % more
+//! subproblems, and 7 % of the problems ended more than 0.5 % above a tight-tolerance solve
 //! against 4 %.
 //!
 //! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
