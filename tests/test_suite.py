@@ -2,11 +2,14 @@
 the motion, the goal exact, the objective near a tight-tolerance solve, and the same answer every
 time and from two threads at once."""
 
+import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+import comoto
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 import suite  # noqa: E402
@@ -53,3 +56,19 @@ def test_every_obstacle_of_the_suite_leaves_the_start_and_goal_their_clearance()
     for p in with_obstacles:
         for q in (p.start, p.goal):
             assert min(robot.signed_distance(q, link, p.obstacles[0]).distance for link in links) > d_safe
+
+
+def test_an_obstacle_plan_is_the_same_in_any_unit_of_cost():
+    # The penalty on the constraints starts from a share of the objective, not from a number in
+    # some unit of cost: scaling every weight scales the whole merit, and the solve takes the same
+    # steps. (With TrajOpt's fixed initial coefficient the first penalty rounds ignored the
+    # obstacle at the authors' weights and respected it at ten times them.)
+    problems, _ = suite.make_suite(seed=0, n20=20, n100=0)
+    p = next(p for k, p in enumerate(problems) if p.obstacles and k > 10)
+    weights = comoto.Weights()
+    tenfold = dataclasses.replace(weights, **{f.name: 10 * getattr(weights, f.name) for f in dataclasses.fields(weights) if getattr(weights, f.name)})
+    results = [suite.plan(suite.planner_for(p, weights=w), p) for w in (weights, tenfold)]
+    assert [r.status for r in results] == ["Converged", "Converged"]
+    assert results[0].qp_solves == results[1].qp_solves
+    np.testing.assert_allclose(results[1].trajectory.positions, results[0].trajectory.positions, atol=1e-4)
+    assert results[1].objective == pytest.approx(10 * results[0].objective, rel=1e-5)
