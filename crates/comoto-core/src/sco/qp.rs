@@ -462,3 +462,46 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     }
     rows
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::{Limits, Robot};
+
+    /// With no limit near and a model separable in the variables, the subproblem's step is
+    /// `-g / (h + lambda)` variable by variable: the Newton step, damped only by the floor, where
+    /// it is within the trust size, and the trust size where it is not.
+    #[test]
+    fn each_variable_takes_its_newton_step_or_the_trust_size() {
+        let robot = Arc::new(Robot::iiwa14());
+        let (n, dof, trust) = (5, robot.dof(), 0.1);
+        let far = Limits { lower: vec![-1e3; dof], upper: vec![1e3; dof], velocity: None, acceleration: None };
+        let problem = Problem::new(robot, n, 0.1, vec![0.0; dof], vec![0.0; dof], far).unwrap();
+        let mut model = ConvexModel::new(dof, n);
+        for t in 1..n - 1 {
+            // Curvature 20 t and gradient about t on every joint: Newton steps of about 0.05.
+            let r0: Vec<f64> = (0..dof).map(|j| 0.05 * (1.0 + 0.1 * j as f64) * if j % 2 == 0 { 1.0 } else { -1.0 }).collect();
+            model.add_waypoint_combination(10.0 * t as f64, &[(t, 1.0)], &r0);
+        }
+        // A gradient far beyond its curvature (Newton step 1.25): it moves by the trust size.
+        let big = 2 * dof;
+        model.add_linear(50.0, 2, std::iter::once(1.0));
+        let QpOutcome::Step(step) = Qp::new(&problem, 100).solve(&model, &vec![0.0; n * dof], trust) else {
+            panic!("the subproblem is solved")
+        };
+        let g = model.gradient_at_zero();
+        let floor = 1e-2 * g.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        for i in dof..(n - 1) * dof {
+            let h = model.hessian_block(i / dof)[(i % dof, i % dof)];
+            let expected = -g[i] / (h + (g[i].abs() / trust - h).max(floor / trust));
+            assert!((step[i] - expected).abs() < 1e-6, "step[{i}] = {}, expected {expected}", step[i]);
+            if i != big {
+                // Damped by their gradient alone, as before, these moved two thirds of it.
+                assert!(step[i].abs() > 0.75 * (g[i] / h).abs(), "step[{i}] = {} is far short of its Newton step", step[i]);
+            }
+        }
+        assert!((step[big] + trust).abs() < 1e-6, "the large gradient's step is {}", step[big]);
+    }
+}
