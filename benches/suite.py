@@ -81,8 +81,10 @@ def make_suite(seed=0, n20=100, n100=20, data=None):
         human = comoto.HumanPrediction(predicted.times, scenario.to_base(predicted.means), predicted.covariances)
         start, goal = draw_pair(robot, rng, (timesteps - 1) * dt)
         obstacles = []
+        if k % 4 == 3 and timesteps not in planners:
+            planners[timesteps] = planner_for(Problem(timesteps, dt, start, goal, human, []))
         while k % 4 == 3:
-            planner = planners.setdefault(timesteps, planner_for(Problem(timesteps, dt, start, goal, human, [])))
+            planner = planners[timesteps]
             middle = robot.fk(planner.nominal(start, goal).trajectory(0.5 * (timesteps - 1) * dt), "tool0")[:3, 3]
             obstacles = [comoto.Box([0.1, 0.1, 0.1], middle) if k % 8 == 3 else comoto.Sphere(0.05, middle)]
             # The start and goal are fixed: an obstacle within the clearance of either leaves no

@@ -49,13 +49,12 @@ def test_every_obstacle_of_the_suite_leaves_the_start_and_goal_their_clearance()
     # With seed 0 the 80th problem once put a sphere 9 mm from the arm at its start: no motion
     # could keep the clearance, and its plan ended with the constraint violated.
     problems, _ = suite.make_suite(seed=0, n20=80, n100=0)
-    robot, d_safe = suite._ROBOT, suite.planner_for(problems[0]).d_safe
-    links = [name for name in robot.link_names if name != robot.tip_link]
+    d_safe = suite.planner_for(problems[0]).d_safe
     with_obstacles = [p for p in problems if p.obstacles]
     assert len(with_obstacles) == 20
     for p in with_obstacles:
         for q in (p.start, p.goal):
-            assert min(robot.signed_distance(q, link, p.obstacles[0]).distance for link in links) > d_safe
+            assert suite.clearance(q, p.obstacles[0]) > d_safe
 
 
 def test_an_obstacle_plan_is_the_same_in_any_unit_of_cost():
