@@ -262,8 +262,10 @@ def test_the_paper_limits_and_the_ideal_motions_stay_available(tmp_path, monkeyp
 def test_the_changing_scenarios_are_spliced_from_two_reaches():
     from comoto.scenarios import changing_scenarios
 
-    source = experiment.MotionSource.choose(None, n_train=5, test=(120, 124, 144, 204, 240, 180, 192))
-    for scenario in changing_scenarios():
+    scenarios = changing_scenarios()
+    people = {n for scenario in scenarios for h in scenario.humans for n in h.trajectories}
+    source = experiment.MotionSource.choose(None, n_train=5, test=people)
+    for scenario in scenarios:
         assert all(h.then is not None for h in scenario.humans)
         spec = scenario.humans[0]
         first, second = (source.motion(n) for n in spec.trajectories)
