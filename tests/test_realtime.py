@@ -9,7 +9,7 @@ import pytest
 import comoto
 from comoto import metrics
 from comoto.human import ConstantPosition, synthetic
-from comoto import RecedingHorizon
+from comoto import RecedingHorizon, realtime
 from comoto.realtime import USABLE
 from comoto.scenarios import paper_scenarios
 from comoto.sim import run_closed_loop
@@ -127,6 +127,29 @@ def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the
     assert run.commands[-1].goal_time >= 1.9 + held - 1e-9
 
 
+def test_a_person_who_stays_in_the_path_is_gone_around_after_a_wait(robot, predictor, monkeypatch):
+    nominal = comoto.Planner(robot).nominal(START, Q_FAR).trajectory
+    in_path = robot.fk(nominal(1.2), "tool0")[:3, 3]
+    times, frames = frames_of([in_path] * 700)  # standing still, the palm where the nominal's tool is at 1.2 s
+    person = np.array([comoto.human.Skeleton().extend_means(f.reshape(1, 4, 3))[0] for f in frames[100:]])
+
+    def run_loop():
+        run = run_closed_loop(loop_for(robot, predictor), START, times, frames, person=person, duration=5.0, execution="kinematic")
+        q = run.trajectory()(np.arange(len(person)) / 100)
+        separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
+        return run, separations, metrics.protective_breaks(robot, robot.cost_points(), q, person, separations)[0]
+
+    run, separations, robot_time = run_loop()
+    held = [c.time for c in run.commands if c.held]
+    # It waits first, then goes around the person, within the floor, and arrives.
+    assert held and held[-1] - held[0] >= realtime.GO_AROUND_AFTER - 1e-9
+    assert run.commands[-1].status == "Arrived" and robot_time == 0.0 and separations.min() > metrics.PROTECTIVE_DISTANCE_M
+    # Waiting alone holds the arm for good (measured: held from 1 s to the end).
+    monkeypatch.setattr(realtime, "GO_AROUND_AFTER", np.inf)
+    run, _, robot_time = run_loop()
+    assert run.commands[-1].held and run.commands[-1].status != "Arrived" and robot_time == 0.0
+
+
 def test_a_clearance_keeps_the_arm_further_from_a_person_in_its_path(robot, predictor):
     nominal = comoto.Planner(robot).nominal(START, Q_FAR).trajectory
     in_path = robot.fk(nominal(1.2), "tool0")[:3, 3]
@@ -140,7 +163,8 @@ def test_a_clearance_keeps_the_arm_further_from_a_person_in_its_path(robot, pred
         separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
         closest[clearance] = separations.min()
         assert metrics.protective_breaks(robot, robot.cost_points(), q, person, separations)[0] == 0.0
-    # Measured: 9.8 cm with the distance cost alone, 16 cm with the constraint.
+    # Measured: 5.2 cm with the distance cost alone (held, then around at the go-around's clearance),
+    # 16 cm with the constraint.
     assert closest[0.15] > closest[None] + 0.03 and closest[0.15] > 0.15 - 0.02, closest
 
 

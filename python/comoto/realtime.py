@@ -35,6 +35,10 @@ HOLD_DECELERATION = 10.0
 STOP_HORIZON = 0.5
 #: How much longer than the shortest motion within the limits a held arm takes to the goal.
 ARRIVAL_SLACK = 1.25
+#: After a hold of this many seconds, plans keep :data:`GO_AROUND` protective distances from the
+#: predicted person, as a constraint.
+GO_AROUND_AFTER = 1.0
+GO_AROUND = 1.5
 #: How far (rad) a measured configuration may be past a position limit and count as at it.
 POSITION_TOLERANCE = 1e-4
 
@@ -252,7 +256,8 @@ class RecedingHorizon:
         held = own_fault or (status == "Kept" and resume and state.command is not None)
         command = Command(t, trajectory, status, held, replanned, result is not None and result.status == "DeadlineReached",
                           0.0 if result is None else result.solve_time, time.perf_counter() - started, separation, goal_time, fallback)
-        return _State(command, state.nominal, goal_time)
+        held_since = (t if state.held_since is None else state.held_since) if held else None
+        return _State(command, state.nominal, goal_time, held_since)
 
     def _contingency(self, trajectory, commit):
         """``trajectory`` until ``commit``, braking from there: what the robot does if the loop
@@ -282,7 +287,7 @@ class RecedingHorizon:
         initial[0], initial[-1] = q, self.goal
         result = planner.plan(q, self.goal, forecast(times), nominal=nominal, target_object=self.target_object, candidate_goals=self.candidate_goals,
                               obstacles=self.obstacles, initial=initial, start_velocity=qd, weights=self.planner.weights.retimed(dt / self.planner.dt),
-                              clearance=self.clearance)
+                              clearance=self._clearance(state, t))
         trajectory = _shifted(result.trajectory, t)
         if result.status in USABLE and result.status != "Converged":
             try:  # the core's final limit check covers converged plans only
@@ -290,6 +295,15 @@ class RecedingHorizon:
             except InputError as error:
                 result = dataclasses.replace(result, status=f"LimitsViolated({error})", success=False)
         return result, trajectory
+
+    def _clearance(self, state, t):
+        """The clearance a plan keeps as a constraint: the loop's own, and once the arm has been
+        held :data:`GO_AROUND_AFTER` seconds, at least :data:`GO_AROUND` times the protective
+        distance, so that the arm goes around a person who stays in its way instead of waiting
+        for good. A person passing by has that long to pass first."""
+        if state.held_since is None or t - state.held_since < GO_AROUND_AFTER - 1e-9:
+            return self.clearance
+        return max(self.clearance or 0.0, GO_AROUND * self.protective_distance)
 
     def _kept(self, state, t, q, qd):
         """The last command (a stop where the robot is when there is none)."""
@@ -339,6 +353,8 @@ class _State:
     nominal: Trajectory
     """The nominal motion planned at the first step, in absolute time."""
     goal_time: float
+    held_since: float | None = None
+    """When the arm's present hold began (s, absolute); ``None`` while it moves."""
 
 
 def _seconds(value, name):
