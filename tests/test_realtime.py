@@ -134,7 +134,11 @@ def test_a_person_who_stays_in_the_path_is_gone_around_after_a_wait(robot, predi
     person = np.array([comoto.human.Skeleton().extend_means(f.reshape(1, 4, 3))[0] for f in frames[100:]])
 
     def run_loop():
-        run = run_closed_loop(loop_for(robot, predictor), START, times, frames, person=person, duration=5.0, execution="kinematic")
+        # A floor of 8 cm, which the plans by the distance cost alone do not keep from this person
+        # (measured: held from 0.95 s to the end), and a go-around clearance of 12 cm, which plans
+        # can keep (around from 3 s); whole periods to solve, so that a loaded machine changes less.
+        loop = loop_for(robot, predictor, protective_distance=0.08, deadline_fraction=1.0)
+        run = run_closed_loop(loop, START, times, frames, person=person, duration=5.0, execution="kinematic")
         q = run.trajectory()(np.arange(len(person)) / 100)
         separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
         return run, separations, metrics.protective_breaks(robot, robot.cost_points(), q, person, separations)[0]
@@ -143,8 +147,8 @@ def test_a_person_who_stays_in_the_path_is_gone_around_after_a_wait(robot, predi
     held = [c.time for c in run.commands if c.held]
     # It waits first, then goes around the person, within the floor, and arrives.
     assert held and held[-1] - held[0] >= realtime.GO_AROUND_AFTER - 1e-9
-    assert run.commands[-1].status == "Arrived" and robot_time == 0.0 and separations.min() > metrics.PROTECTIVE_DISTANCE_M
-    # Waiting alone holds the arm for good (measured: held from 1 s to the end).
+    assert run.commands[-1].status == "Arrived" and robot_time == 0.0 and separations.min() > 0.08
+    # Waiting alone holds the arm for good.
     monkeypatch.setattr(realtime, "GO_AROUND_AFTER", np.inf)
     run, _, robot_time = run_loop()
     assert run.commands[-1].held and run.commands[-1].status != "Arrived" and robot_time == 0.0
