@@ -413,9 +413,16 @@ fn waypoint_form(problem: &Problem, form: spline::SegmentForm, k: usize, j: usiz
 }
 
 /// Every limit of `problem` on the spline through its waypoints, each side a row: at every free
-/// knot the positions of the waypoint and of the control points on either side; the knot
-/// velocities and the velocity control points of every segment; the accelerations at both ends of
-/// every segment. Limit rows keep inside by the margins.
+/// knot the control points on either side; the middle velocity control point of every segment;
+/// the accelerations at both ends of every segment. Limit rows keep inside by the margins.
+///
+/// The knots themselves need no rows. A knot's position is the midpoint of the control points on
+/// either side (`q_k -+ dt v_k / 3`). A knot's velocity is `v_k = (v_{k-1} + v_{k+1} + m_{k-1} +
+/// m_k) / 4`, with `m` the middle controls (central differences make `v_k` the mean of the
+/// segments' mean velocities, each the mean of its three controls). So the largest `|v_k|` at an
+/// inner knot is at most the largest `|m|`, or it is at an end: the start velocity, which the
+/// problem holds within the limits, or rest at the goal. Rows for them took a third of the
+/// subproblem's rows and changed no solution.
 fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     let (dof, n, dt) = (problem.robot().dof(), problem.n_timesteps(), problem.dt_s());
     let limits = problem.limits();
@@ -431,18 +438,12 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     for t in 1..n - 1 {
         for j in 0..dof {
             let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
-            for form in [(vec![(t * dof + j, 1.0)], 0.0), waypoint_form(problem, before, t - 1, j), waypoint_form(problem, after, t, j)] {
+            for form in [waypoint_form(problem, before, t - 1, j), waypoint_form(problem, after, t, j)] {
                 add(form, lower, upper, (t - 1) * dof + j);
             }
         }
     }
     if let Some(v) = &limits.velocity {
-        for t in 1..n - 1 {
-            for (j, v_max) in v.iter().enumerate() {
-                let bound = v_max * (1.0 - RATE_MARGIN);
-                add(spline::knot_velocity(dof, n, dt, problem.start_velocity(), t, j), -bound, bound, RATES);
-            }
-        }
         for k in 0..n - 1 {
             for (j, v_max) in v.iter().enumerate() {
                 let bound = v_max * (1.0 - RATE_MARGIN);
