@@ -242,6 +242,33 @@ mod tests {
         assert!((v[dof] - (x[2 * dof] - x[0]) / (2.0 * dt)).abs() < 1e-12);
     }
 
+    proptest::proptest! {
+        /// What lets the optimizer bound the control points alone: every knot is the midpoint of
+        /// the position controls on either side, and no inner knot is faster than the fastest
+        /// middle velocity control or the start velocity.
+        #[test]
+        fn control_points_bound_the_knots(wiggle in proptest::collection::vec(-1.0..1.0_f64, 8..40), drift in -1.0..1.0_f64, rough in 0.0..1.0_f64,
+                                          v0 in -1.0..1.0_f64, dt in 0.01..0.2_f64) {
+            // Segments at a common speed plus a wiggle, from smooth to rough.
+            let x: Vec<f64> = std::iter::once(0.0).chain(wiggle.iter().scan(0.0, |q, w| { *q += (drift + rough * w) * dt; Some(*q) })).collect();
+            let (dof, n) = (1, x.len());
+            let v = knot_velocities(&x, dof, dt, &[v0]);
+            let seg = |k: usize| [x[k], x[k + 1], v[k], v[k + 1]];
+            let dot = |f: SegmentForm, s: [f64; 4]| f.iter().zip(s).map(|(a, b)| a * b).sum::<f64>();
+            let [after, before] = position_controls(dt);
+            let middle: Vec<f64> = (0..n - 1).map(|k| dot(velocity_control(dt), seg(k))).collect();
+            let fastest = middle.iter().fold(v0.abs(), |a, m| a.max(m.abs()));
+            for k in 1..n - 1 {
+                proptest::prop_assert!((x[k] - 0.5 * (dot(before, seg(k - 1)) + dot(after, seg(k)))).abs() < 1e-9);
+                // The mean of its neighbours and the middle controls on either side, hence no faster
+                // than the fastest of those (a maximum principle, with the ends fixed).
+                let mean = 0.25 * (v[k - 1] + v[k + 1] + middle[k - 1] + middle[k]);
+                proptest::prop_assert!((v[k] - mean).abs() < 1e-9 * (1.0 + fastest), "knot {} at {} against {}", k, v[k], mean);
+                proptest::prop_assert!(v[k].abs() <= fastest * (1.0 + 1e-12) + 1e-12, "knot {} at {} against {}", k, v[k], fastest);
+            }
+        }
+    }
+
     #[test]
     fn quadratic_roots_are_roots() {
         for (a, b, c) in [(1.0, -3.0, 2.0), (2.0, 1e8, 1.0), (0.0, 2.0, -1.0)] {
