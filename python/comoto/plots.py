@@ -7,6 +7,9 @@ import numpy as np
 from .metrics import BY_NAME
 from .report import APPROACH_NAMES
 
+#: One colour per approach in every picture.
+COLORS = {approach: f"C{k}" for k, approach in enumerate(APPROACH_NAMES)}
+
 def _radar_axis(name):
     """``(metric, label, inverted)``: a metric where less is better is drawn inverted."""
     metric = BY_NAME[name]
@@ -61,7 +64,7 @@ def radar(path, scenario, summary):
     angles = np.linspace(0, 2 * np.pi, len(axes), endpoint=False)
     fig, ax = plt.subplots(figsize=(5, 5), subplot_kw={"polar": True})
     for approach, v in values.items():
-        ax.plot(np.append(angles, angles[0]), v + v[:1], marker="o", markersize=3, label=APPROACH_NAMES[approach])
+        ax.plot(np.append(angles, angles[0]), v + v[:1], marker="o", markersize=3, color=COLORS[approach], label=APPROACH_NAMES[approach])
     ax.set_xticks(angles)
     ax.set_xticklabels([label for _, label, _ in axes])
     ax.set_ylim(0, 1.05)
@@ -89,8 +92,8 @@ def separation(path, scenario, separations, dst_threshold=0.20, floor=None, appr
         n = min(len(c) for c in curves)
         stack = np.array([c[:n] for c in curves])
         t = np.arange(n) / 100.0
-        ax.plot(t, stack.mean(axis=0), label=APPROACH_NAMES[approach])
-        ax.fill_between(t, stack.min(axis=0), stack.max(axis=0), alpha=0.12)
+        ax.plot(t, stack.mean(axis=0), color=COLORS[approach], label=APPROACH_NAMES[approach])
+        ax.fill_between(t, stack.min(axis=0), stack.max(axis=0), color=COLORS[approach], alpha=0.12)
     ax.axhline(dst_threshold, color="grey", linestyle="--", linewidth=1, label="Dst threshold")
     if floor is not None:
         ax.axhline(floor, color="red", linestyle=":", linewidth=1, label="protective floor")
@@ -107,7 +110,8 @@ def solve_times(path, scenario, trials, period):
     over the run, every person, against the loop's period."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
-    for approach, color in zip((a for a in APPROACH_NAMES if a.startswith("comoto-closed-loop")), ("C0", "C1", "C2")):
+    for approach in (a for a in APPROACH_NAMES if a.startswith("comoto-closed-loop")):
+        color = COLORS[approach]
         steps = [t["approaches"][approach]["steps"] for t in trials if approach in t["approaches"]]
         if not steps:
             continue
@@ -163,10 +167,10 @@ def pareto(path, scenario, fronts, settings):
     plt = _pyplot()
     fig, panels = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True)
     for ax, (metric, label) in zip(panels, (("min_sep", "minimum separation (m)"), ("dst", "Dst: time beyond 20 cm (%)"))):
-        for k, (approach, points) in enumerate(fronts.items()):
+        for approach, points in fronts.items():
             nom, value, goal = (np.array([p[m] for p in points]) for m in ("nom", metric, "goal_reached"))
             name = APPROACH_NAMES[approach] + (f" ({settings[approach]})" if approach in settings else "")
-            color = f"C{k}"
+            color = COLORS[approach]
             ax.plot(nom, value, color=color, label=name)
             for arrived in (True, False):
                 shown = (goal >= 1.0) == arrived
