@@ -10,6 +10,7 @@ from .report import APPROACH_NAMES
 #: One colour per approach in every picture.
 COLORS = {approach: f"C{k}" for k, approach in enumerate(APPROACH_NAMES)}
 
+
 def _radar_axis(name):
     """``(metric, label, inverted)``: a metric where less is better is drawn inverted."""
     metric = BY_NAME[name]
@@ -111,15 +112,14 @@ def solve_times(path, scenario, trials, period):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     for approach in (a for a in APPROACH_NAMES if a.startswith("comoto-closed-loop")):
-        color = COLORS[approach]
         steps = [t["approaches"][approach]["steps"] for t in trials if approach in t["approaches"]]
         if not steps:
             continue
         times = np.concatenate([s["time"] for s in steps])
         solve = np.concatenate([s["solve_time"] for s in steps])
-        ax.scatter(times, 1e3 * np.concatenate([s["step_time"] for s in steps]), s=4, color=color, alpha=0.5,
+        ax.scatter(times, 1e3 * np.concatenate([s["step_time"] for s in steps]), s=4, color=COLORS[approach], alpha=0.5,
                    label=f"{APPROACH_NAMES[approach]}: step")
-        ax.scatter(times[solve > 0], 1e3 * solve[solve > 0], s=6, marker="x", color=color, alpha=0.5, label=f"{APPROACH_NAMES[approach]}: solve")
+        ax.scatter(times[solve > 0], 1e3 * solve[solve > 0], s=6, marker="x", color=COLORS[approach], alpha=0.5, label=f"{APPROACH_NAMES[approach]}: solve")
     ax.axhline(1e3 * period, color="red", linestyle=":", linewidth=1, label="period")
     ax.set_yscale("log")
     ax.set_xlabel("time after the observation (s)")

@@ -421,8 +421,9 @@ fn waypoint_form(problem: &Problem, form: spline::SegmentForm, k: usize, j: usiz
 /// m_k) / 4`, with `m` the middle controls (central differences make `v_k` the mean of the
 /// segments' mean velocities, each the mean of its three controls). So the largest `|v_k|` at an
 /// inner knot is at most the largest `|m|`, or it is at an end: the start velocity, which the
-/// problem holds within the limits, or rest at the goal. Rows for them took a third of the
-/// subproblem's rows and changed no solution.
+/// problem holds within the limits, or rest at the goal. Rows for them were half the velocity rows
+/// (252 of 518 at T = 20), and leaving them out changed no table of `comoto evaluate` and no
+/// objective gap of the suite (`benches/suite.py`).
 fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     let (dof, n, dt) = (problem.robot().dof(), problem.n_timesteps(), problem.dt_s());
     let limits = problem.limits();
