@@ -202,11 +202,15 @@ impl Qp {
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
             .max_iter(max_iter)
-            // 1e-6 rather than 1e-7 saves a few interior-point iterations on every subproblem
-            // with active limits (the suite's T = 20 median 15 -> 11 ms); the limit margins above
-            // are ten times the tolerance.
+            // The SCO asks a step for a model improvement of 1e-3 of the merit at least, so a
+            // relative gap of 1e-4 is ten times finer than anything it decides on. Against 1e-6
+            // it saves an interior-point iteration or two on every subproblem (`cargo bench
+            // --bench suite`: T = 20 median 4.1-4.9 -> 3.2-3.3 ms, the tick 1.75-2.1 -> 1.5 ms)
+            // at the same objectives (`benches/suite.py`); 1e-3 took a T = 100 problem 1 % above
+            // the tight reference. Feasibility stays at 1e-6: the limit margins above are ten
+            // times that.
             .tol_gap_abs(1e-6)
-            .tol_gap_rel(1e-6)
+            .tol_gap_rel(1e-4)
             .tol_feas(1e-6)
             // Refinement, on by default, about doubles the cost of an interior-point iteration
             // here and changes no step beyond the tolerances.
