@@ -5,8 +5,8 @@
 //! person reaching across the robot's path, shifted by up to 15 cm. Prints the median, p95 and max
 //! solve time (the median of 3 runs of each problem), iterations, subproblems, the share of time
 //! in Clarabel and of problems converged. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <=
-//! 15 ms; at T = 100: median <= 20 ms. Then one receding-horizon tick after each T = 20 plan
-//! ([`replans`]). The Python runner `benches/suite.py` adds predicted people,
+//! 15 ms; at T = 100: median <= 20 ms. Then five receding-horizon ticks in a row after each T = 20
+//! plan ([`replans`]). The Python runner `benches/suite.py` adds predicted people,
 //! obstacles and a tight-tolerance quality reference.
 //! Run: `cargo bench --bench suite`.
 
@@ -16,7 +16,7 @@ mod common;
 use std::sync::Arc;
 
 use common::{Rng, reaching_person_at};
-use comoto_core::{HumanPrediction, Limits, Planner, PlannerSettings, Robot, Scene, Weights};
+use comoto_core::{HumanPrediction, Limits, Planner, PlannerSettings, Robot, Scene, ScoResult, Weights};
 use nalgebra::Vector3;
 
 struct Problem {
@@ -74,59 +74,106 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((p / 100.0) * (sorted.len() - 1) as f64).round() as usize]
 }
 
-/// One tick of a receding-horizon loop at 20 Hz after each problem's plan: the robot 50 ms along
-/// it and moving, the horizon 50 ms shorter (waypoints about as far apart, the goal at the same
-/// time), the person re-predicted 1 cm from where they were; solved cold (from the nominal) and
-/// warm (from the plan moved on by 50 ms, as `comoto.RecedingHorizon` does). Target: warm median
-/// <= 1 ms. rt-comoto, the CoMOTO authors' real-time follow-up, takes 318 ms per solve.
+/// Ticks of a receding-horizon loop at 20 Hz after each problem's plan, [`TICKS`] in a row:
+/// at each the robot is 50 ms further along the last plan and moving, the horizon 50 ms shorter
+/// (waypoints about as far apart, the goal at the same time) and the person re-predicted 1 cm
+/// further on; solved warm (from the last plan moved on by 50 ms, as `comoto.RecedingHorizon`
+/// does) and, at the first tick, cold (from the nominal). The first tick follows a plan made from
+/// rest; the later ones follow a tick, as a running loop's do. Target: warm median <= 1 ms.
+/// rt-comoto, the CoMOTO authors' real-time follow-up, takes 318 ms per solve.
 fn replans(robot: &Arc<Robot>, planner: &Planner, problems: &[Problem]) {
     const PERIOD: f64 = 0.05;
+    const TICKS: usize = 5;
     let (n, dt, dof) = (planner.settings().n_timesteps, planner.settings().dt_s, robot.dof());
-    let remaining = (n - 1) as f64 * dt - PERIOD;
-    let m = ((remaining / dt - 1e-9).ceil() as usize + 1).min(n);
-    let step = remaining / (m - 1) as f64;
-    let next = Planner::new(robot.clone(), PlannerSettings { n_timesteps: m, dt_s: step, ..Default::default() }).unwrap();
-    let times: Vec<f64> = (0..m).map(|k| PERIOD + k as f64 * step).collect();
+    let grids: Vec<(Planner, Vec<f64>)> = (1..=TICKS)
+        .map(|k| {
+            let remaining = (n - 1) as f64 * dt - k as f64 * PERIOD;
+            let m = ((remaining / dt - 1e-9).ceil() as usize + 1).min(n);
+            let step = remaining / (m - 1) as f64;
+            let next = Planner::new(robot.clone(), PlannerSettings { n_timesteps: m, dt_s: step, ..Default::default() }).unwrap();
+            (next, (0..m).map(|i| k as f64 * PERIOD + i as f64 * step).collect())
+        })
+        .collect();
     let rest = vec![0.0; dof];
-    let (mut cold, mut warm, mut cold_iterations, mut warm_iterations, mut warm_converged) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), 0);
+    let (mut first, mut later, mut cold) = (Samples::default(), Samples::default(), Samples::default());
     for p in problems {
         let plan = planner.plan(p.start.clone(), p.goal.clone(), &p.scene, &Weights::default(), &[]).unwrap();
-        let (state, velocity) = comoto_core::spline::sample(&plan.trajectory, dof, dt, &rest, &[PERIOD]);
-        let (initial, _) = comoto_core::spline::sample(&plan.trajectory, dof, dt, &rest, &times);
-        let (nominal, _) = comoto_core::spline::sample(&p.scene.nominal, dof, dt, &rest, &times);
-        let scene = Scene {
-            human: Arc::new(shifted_person(&times, n as f64 * 0.1, p.offset + Vector3::new(0.01, 0.0, 0.0))),
-            target_object: p.scene.target_object,
-            candidate_goals: p.scene.candidate_goals.clone(),
-            nominal,
-            clearance: None,
-        };
-        let solve = |from: &[f64]| {
-            let runs: Vec<_> = (0..3)
-                .map(|_| next.plan_from(state.clone(), Some(velocity.clone()), p.goal.clone(), &scene, &Weights::default(), &[], from).unwrap())
-                .collect();
-            let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s * 1e3).collect();
-            run_times.sort_by(f64::total_cmp);
-            (run_times[1], runs.into_iter().next().unwrap())
-        };
-        let (t_cold, r_cold) = solve(&scene.nominal);
-        let (t_warm, r_warm) = solve(&initial);
-        cold.push(t_cold);
-        warm.push(t_warm);
-        cold_iterations.push(r_cold.qp_solves as f64);
-        warm_iterations.push(r_warm.qp_solves as f64);
-        warm_converged += r_warm.status.is_success() as usize;
+        // The last plan: waypoints, their spacing, its start time and start velocity.
+        let (mut last, mut last_dt, mut last_start, mut last_velocity) = (plan.trajectory, dt, 0.0, rest.clone());
+        for (k, (next, times)) in grids.iter().enumerate() {
+            let since_last: Vec<f64> = times.iter().map(|t| t - last_start).collect();
+            let (state, velocity) = comoto_core::spline::sample(&last, dof, last_dt, &last_velocity, &since_last[..1]);
+            let (initial, _) = comoto_core::spline::sample(&last, dof, last_dt, &last_velocity, &since_last);
+            let (nominal, _) = comoto_core::spline::sample(&p.scene.nominal, dof, dt, &rest, times);
+            let scene = Scene {
+                human: Arc::new(shifted_person(times, n as f64 * 0.1, p.offset + Vector3::new(0.01 * (k + 1) as f64, 0.0, 0.0))),
+                target_object: p.scene.target_object,
+                candidate_goals: p.scene.candidate_goals.clone(),
+                nominal,
+                clearance: None,
+            };
+            let solve = |from: &[f64]| {
+                let runs: Vec<_> = (0..3)
+                    .map(|_| next.plan_from(state.clone(), Some(velocity.clone()), p.goal.clone(), &scene, &Weights::default(), &[], from).unwrap())
+                    .collect();
+                let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s * 1e3).collect();
+                run_times.sort_by(f64::total_cmp);
+                (run_times[1], runs.into_iter().next().unwrap())
+            };
+            if k == 0 {
+                let (time, result) = solve(&scene.nominal);
+                cold.push(time, &result);
+            }
+            let (time, result) = solve(&initial);
+            if k == 0 { &mut first } else { &mut later }.push(time, &result);
+            (last, last_dt, last_start, last_velocity) = (result.trajectory, next.settings().dt_s, times[0], velocity);
+        }
     }
-    for v in [&mut cold, &mut warm, &mut cold_iterations, &mut warm_iterations] {
-        v.sort_by(f64::total_cmp);
-    }
-    let count = problems.len();
+    let m = grids[0].1.len();
     println!(
-        "replan 50 ms on (T = {m}), {count} problems: warm median {:.2} ms, p95 {:.2} ms, max {:.2} ms, {:.0} subproblems, {:.0} % converged; \
-         cold median {:.2} ms, {:.0} subproblems; rt-comoto's 318 ms is {:.0}x the warm median",
-        percentile(&warm, 50.0), percentile(&warm, 95.0), warm[count - 1], percentile(&warm_iterations, 50.0),
-        100.0 * warm_converged as f64 / count as f64, percentile(&cold, 50.0), percentile(&cold_iterations, 50.0), 318.0 / percentile(&warm, 50.0)
+        "replan 50 ms on (T = {m}), {} problems: warm median {}; cold median {:.2} ms, {:.0} subproblems; rt-comoto's 318 ms is {:.0}x the warm median",
+        problems.len(), first.summary(), cold.median(), cold.median_subproblems(), 318.0 / first.median()
     );
+    println!("  each of the next {} ticks, after a tick: warm median {}; rt-comoto's 318 ms is {:.0}x", TICKS - 1, later.summary(), 318.0 / later.median());
+}
+
+/// Solve times (ms) and subproblems of replans.
+#[derive(Default)]
+struct Samples {
+    times: Vec<f64>,
+    subproblems: Vec<f64>,
+    converged: usize,
+}
+
+impl Samples {
+    fn push(&mut self, time: f64, result: &ScoResult) {
+        self.times.push(time);
+        self.subproblems.push(result.qp_solves as f64);
+        self.converged += result.status.is_success() as usize;
+    }
+
+    fn sorted(v: &[f64]) -> Vec<f64> {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v
+    }
+
+    fn median(&self) -> f64 {
+        percentile(&Self::sorted(&self.times), 50.0)
+    }
+
+    fn median_subproblems(&self) -> f64 {
+        percentile(&Self::sorted(&self.subproblems), 50.0)
+    }
+
+    fn summary(&self) -> String {
+        let times = Self::sorted(&self.times);
+        format!(
+            "{:.2} ms, p95 {:.2} ms, max {:.2} ms, {:.0} subproblems, {:.0} % converged",
+            percentile(&times, 50.0), percentile(&times, 95.0), times[times.len() - 1], self.median_subproblems(),
+            100.0 * self.converged as f64 / times.len() as f64
+        )
+    }
 }
 
 fn main() {
