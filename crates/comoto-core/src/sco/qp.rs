@@ -18,9 +18,10 @@
 //! trust sizes, at most [`GUARD_CAP`]), or that a step has pushed past one; once guarded, a knot
 //! stays so for the rest of the solve, which keeps the pattern.
 //!
-//! Building a solver (equilibration, ordering, symbolic factorization) costs about a third of a
-//! subproblem at T = 20. Each thread keeps the last solver it built ([`SPARE`]), so the next solve
-//! of the same structure, such as a receding horizon's next step, starts by updating its values.
+//! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
+//! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
+//! keeps the last solver it built ([`SPARE`]), so the next solve of the same structure, such as a
+//! receding horizon's next step, starts by updating its values.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
 //! slack per hinge and one per norm. Rows, in cone order: the guarded position limits, the
@@ -215,6 +216,14 @@ impl Qp {
             // Refinement, on by default, about doubles the cost of an interior-point iteration
             // here and changes no step beyond the tolerances.
             .iterative_refinement_enable(false)
+            // Two rounds of Ruiz scaling rather than ten: a solver is built for one subproblem and
+            // kept for the next ones, whose proximal terms differ. `cargo bench --bench suite`, two
+            // runs each beside the default: T = 20 median 3.44-3.50 -> 3.20-3.29 ms, p95 7.5-7.7 ->
+            // 6.5-6.9 ms, T = 100 34.3-34.7 -> 32.1-33.8 ms, the ticks 5 % faster;
+            // `benches/suite.py`'s objectives the same. No scaling at all was faster still there,
+            // but took 10 % of the Python suite's T = 100 problems more than 0.5 % above the tight
+            // reference.
+            .equilibrate_max_iter(2)
             .build()
             .expect("valid Clarabel settings");
         let n_free = (n_timesteps - 2) * dof;
