@@ -239,6 +239,10 @@ fn a_time_limit_returns_the_last_accepted_iterate_within_the_limits() {
     assert_eq!(hurried.trajectory, problem.straight_line());
     assert_eq!(comoto_core::spline::limit_violation(&hurried.trajectory, 7, 0.1, &[0.0; 7], &limits), None);
     assert!(hurried.objective > unlimited.objective);
+    // A limit longer than any clock can hold is none.
+    let patient = solve(&problem, None, &ScoSettings { time_limit_s: Some(1e300), ..precise() }).unwrap();
+    assert_eq!(patient.status, ScoStatus::Converged);
+    assert!((patient.objective - unlimited.objective).abs() <= 1e-6 * unlimited.objective.abs(), "{} against {}", patient.objective, unlimited.objective);
     assert!(ScoSettings { time_limit_s: Some(-1.0), ..Default::default() }.validate().unwrap_err().to_string().starts_with("time_limit:"));
 }
 

@@ -6,7 +6,7 @@
 
 mod qp;
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::costs::ConvexModel;
 use crate::problem::Problem;
@@ -59,7 +59,8 @@ pub struct ScoSettings {
     /// Interior-point iterations allowed to Clarabel per subproblem.
     pub qp_max_iter: u32,
     /// Wall-clock seconds the solve may take: when they are up, it returns the last accepted
-    /// iterate (which keeps the limits) as [`ScoStatus::DeadlineReached`]. None by default.
+    /// iterate (which keeps the limits) as [`ScoStatus::DeadlineReached`]; a subproblem under way
+    /// stops at Clarabel's next iteration. None by default.
     pub time_limit_s: Option<f64>,
 }
 
@@ -287,6 +288,8 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     state.update(problem.robot(), problem.points(), &x);
     let mut candidate = state.clone();
     let mut qp = Qp::new(problem, settings.qp_max_iter);
+    // Beyond what an `Instant` holds, a limit is no limit.
+    qp.deadline = settings.time_limit_s.and_then(|limit| started.checked_add(Duration::try_from_secs_f64(limit).ok()?));
 
     let mut trust = settings.trust_box_size;
     let (mut iterations, mut qp_solves) = (0, 0);
@@ -333,6 +336,10 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                 qp_solves += 1;
                 let step = match outcome {
                     QpOutcome::Step(step) => step,
+                    QpOutcome::Failed(_) if out_of_time() => {
+                        status = ScoStatus::DeadlineReached;
+                        break 'penalty;
+                    }
                     QpOutcome::Failed(s) => {
                         status = ScoStatus::QpFailed(format!("{s:?}"));
                         break 'penalty;

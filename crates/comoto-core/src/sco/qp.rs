@@ -29,6 +29,7 @@
 //! second-order cone `(s, c + J delta)` per norm.
 
 use std::cell::RefCell;
+use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -183,6 +184,8 @@ pub(crate) struct Qp {
     limits: Vec<LimitRow>,
     /// Free knots whose position limits are rows of the subproblem.
     guarded: Vec<bool>,
+    /// When Clarabel stops, between two of its iterations, whatever the subproblem's progress.
+    pub deadline: Option<Instant>,
 }
 
 impl Drop for Qp {
@@ -242,6 +245,7 @@ impl Qp {
             patterns: None,
             solver: None,
             settings,
+            deadline: None,
         }
     }
 
@@ -315,6 +319,11 @@ impl Qp {
             self.solver = Some(solver.map_err(|_| SolverStatus::NumericalError)?);
         }
         let solver = self.solver.as_mut().expect("solver is built");
+        // A kept solver carries the callback of the solve it was built for.
+        match self.deadline {
+            Some(deadline) => solver.set_termination_callback(move |_| Instant::now() >= deadline),
+            None => solver.unset_termination_callback(),
+        }
         solver.solve();
         match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
@@ -518,5 +527,21 @@ mod tests {
             }
         }
         assert!((step[big] + trust).abs() < 1e-6, "the large gradient's step is {}", step[big]);
+    }
+
+    /// A deadline stops Clarabel inside a subproblem, and a subproblem without one is solved by
+    /// the same kept solver.
+    #[test]
+    fn a_deadline_stops_the_subproblem() {
+        let robot = Arc::new(Robot::iiwa14());
+        let (n, dof) = (20, robot.dof());
+        let problem = Problem::new(robot.clone(), n, 0.1, vec![0.0; dof], vec![0.5; dof], Limits::of(&robot)).unwrap();
+        let mut model = ConvexModel::new(dof, n);
+        model.add_linear(1.0, 5, std::iter::repeat_n(1.0, dof));
+        let mut qp = Qp::new(&problem, 100);
+        qp.deadline = Some(Instant::now());
+        assert!(matches!(qp.solve(&model, &problem.straight_line(), 0.1), QpOutcome::Failed(SolverStatus::CallbackTerminated)));
+        qp.deadline = None;
+        assert!(matches!(qp.solve(&model, &problem.straight_line(), 0.1), QpOutcome::Step(_)));
     }
 }
