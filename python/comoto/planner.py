@@ -119,7 +119,8 @@ class Planner:
         the objective (TrajOpt's {_SETTINGS["min_approx_improve"]:g} and {_SETTINGS["min_approx_improve_frac"]:g} by default).
     time_limit : float, optional
         Wall-clock seconds a plan may take: when they are up, it returns the last accepted iterate
-        (within the limits) with status ``"DeadlineReached"``. None by default.
+        (within the limits) with status ``"DeadlineReached"``; a subproblem under way stops at
+        Clarabel's next iteration. None by default.
 
     Notes
     -----
