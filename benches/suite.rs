@@ -102,8 +102,8 @@ fn replans(robot: &Arc<Robot>, planner: &Planner, problems: &[Problem]) {
         let (mut last, mut last_dt, mut last_start, mut last_velocity) = (plan.trajectory, dt, 0.0, rest.clone());
         for (k, (next, times)) in grids.iter().enumerate() {
             let since_last: Vec<f64> = times.iter().map(|t| t - last_start).collect();
-            let (state, velocity) = comoto_core::spline::sample(&last, dof, last_dt, &last_velocity, &since_last[..1]);
-            let (initial, _) = comoto_core::spline::sample(&last, dof, last_dt, &last_velocity, &since_last);
+            let (initial, velocities) = comoto_core::spline::sample(&last, dof, last_dt, &last_velocity, &since_last);
+            let (state, velocity) = (initial[..dof].to_vec(), velocities[..dof].to_vec());
             let (nominal, _) = comoto_core::spline::sample(&p.scene.nominal, dof, dt, &rest, times);
             let scene = Scene {
                 human: Arc::new(shifted_person(times, n as f64 * 0.1, p.offset + Vector3::new(0.01 * (k + 1) as f64, 0.0, 0.0))),

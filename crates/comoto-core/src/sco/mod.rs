@@ -247,7 +247,9 @@ fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut Traje
 pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings) -> Result<ScoResult> {
     settings.validate()?;
     let started = Instant::now();
-    let out_of_time = || settings.time_limit_s.is_some_and(|limit| started.elapsed().as_secs_f64() >= limit);
+    // Beyond what an `Instant` holds, a limit is no limit.
+    let deadline = settings.time_limit_s.and_then(|limit| started.checked_add(Duration::try_from_secs_f64(limit).ok()?));
+    let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
     let mut timings = Timings::default();
     let mut x = initial.map(<[f64]>::to_vec).unwrap_or_else(|| problem.straight_line());
     let dof = problem.robot().dof();
@@ -288,8 +290,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     state.update(problem.robot(), problem.points(), &x);
     let mut candidate = state.clone();
     let mut qp = Qp::new(problem, settings.qp_max_iter);
-    // Beyond what an `Instant` holds, a limit is no limit.
-    qp.deadline = settings.time_limit_s.and_then(|limit| started.checked_add(Duration::try_from_secs_f64(limit).ok()?));
+    qp.deadline = deadline;
 
     let mut trust = settings.trust_box_size;
     let (mut iterations, mut qp_solves) = (0, 0);
