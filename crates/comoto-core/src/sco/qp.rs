@@ -18,6 +18,14 @@
 //! trust sizes, at most [`GUARD_CAP`]), or that a step has pushed past one; once guarded, a knot
 //! stays so for the rest of the solve, which keeps the pattern.
 //!
+//! Most subproblems never reach Clarabel: their solution is found from a guess of the limit rows
+//! active at it (those of the last subproblem's solution, then those the guess's step breaks),
+//! checked by the KKT conditions, with one factorization of the objective's `P` and a few
+//! triangular solves ([`Qp::solve`]'s first step). On the suite (`cargo bench --bench suite`, two
+//! runs beside the build before) the T = 20 median went from 4.1 to 1.2-1.6 ms and the p95 from
+//! 8.4-8.9 to 5.7-6.3 ms; the ticks after a tick from 0.96 to 0.48-0.51 ms; T = 100 the same
+//! (30-41 against 38-39 ms). Clarabel solves the rest: a guess that fails, a model with norms.
+//!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
 //! keeps the last solver it built ([`SPARE`]), so the next solve of the same structure, such as a
@@ -32,6 +40,8 @@ use std::cell::RefCell;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+use nalgebra::{DMatrix, DVector};
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use crate::costs::{BANDWIDTH, ConvexModel};
@@ -92,6 +102,74 @@ impl Pattern {
         for (k, v) in values.iter().enumerate() {
             self.matrix.nzval[self.slot[k]] += v;
         }
+    }
+}
+
+/// Guesses of the active limits tried before a subproblem goes to Clarabel: on the suite's T = 20
+/// problems, with no seed, 7 % of the right guesses were the seventh or eighth.
+const GUESSES: usize = 8;
+
+/// ...each of at most this many rows: beyond, a guess costs more than it is likely to save. On
+/// the suite (`cargo bench --bench suite`), 24 rows took the T = 20 median to 2.4 ms, 48 and 96 to
+/// 1.1 ms, 200 to 1.2 ms with the p95 from 4.6-5.0 to 6.8 ms and T = 100 from 32 to 36 ms.
+const MAX_GUESSED: usize = 64;
+
+/// A guessed row counts as held this near past its bound (rad, or rad/s): rounding, far inside
+/// the limit rows' margins.
+const HELD: f64 = 1e-9;
+
+/// A limit row this near its bound (rad, or rad/s) at Clarabel's solution counts as active there.
+const ACTIVE: f64 = 1e-6;
+
+/// A limit row guessed active, `a . delta <= b`: `a` over the free steps, sparse, and `P^-1 a`.
+struct Guessed {
+    row: usize,
+    form: Vec<(usize, f64)>,
+    solved: Vec<f64>,
+}
+
+impl Guessed {
+    fn new(limit: &LimitRow, row: usize, newton: &mut Newton, dof: usize, n_timesteps: usize) -> Self {
+        let form: Vec<(usize, f64)> = limit.form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect();
+        let mut solved = vec![0.0; newton.ldl.D.len()];
+        form.iter().for_each(|&(col, c)| solved[col] += c);
+        newton.solve(&mut solved);
+        Self { row, form, solved }
+    }
+
+    /// `a . v`.
+    fn dot(&self, v: &[f64]) -> f64 {
+        self.form.iter().map(|&(col, c)| c * v[col]).sum()
+    }
+}
+
+/// An LDL' factorization of a subproblem's `P` (Clarabel's QDLDL), kept while the pattern stays
+/// and refactored in place for each subproblem's values.
+struct Newton {
+    pattern: Pattern,
+    ldl: QDLDLFactorisation<f64>,
+    entries: Vec<usize>,
+}
+
+impl Newton {
+    fn new(pattern: Pattern) -> Option<Self> {
+        let settings = QDLDLSettingsBuilder::default().logical(true).regularize_enable(false).build().ok()?;
+        let ldl = QDLDLFactorisation::new(&pattern.matrix, Some(settings)).ok()?;
+        let entries = (0..pattern.matrix.nzval.len()).collect();
+        Some(Self { pattern, ldl, entries })
+    }
+
+    /// Factors `P` given by its triplet values; `None` unless it is positive definite.
+    fn factor(&mut self, values: &[f64]) -> Option<()> {
+        self.pattern.scatter(values);
+        self.ldl.update_values(&self.entries, &self.pattern.matrix.nzval);
+        self.ldl.refactor().ok()?;
+        (self.ldl.positive_inertia() == self.ldl.D.len()).then_some(())
+    }
+
+    /// Solves `P d = rhs` in place with the last factorization.
+    fn solve(&mut self, rhs: &mut [f64]) {
+        self.ldl.solve(rhs);
     }
 }
 
@@ -180,6 +258,11 @@ pub(crate) struct Qp {
     patterns: Option<(Pattern, Pattern)>,
     solver: Option<DefaultSolver<f64>>,
     settings: DefaultSettings<f64>,
+    /// The factorization of `P` alone, for subproblems solved from a guess of their active rows.
+    newton: Option<Newton>,
+    /// The limit rows active at the last subproblem's solution: the first guess for the next
+    /// (without it, the T = 20 suite's median was 2.1-2.4 ms rather than 1.1-1.3).
+    seed: Vec<usize>,
     /// Every limit of the problem, each side its own row.
     limits: Vec<LimitRow>,
     /// Free knots whose position limits are rows of the subproblem.
@@ -245,6 +328,8 @@ impl Qp {
             patterns: None,
             solver: None,
             settings,
+            newton: None,
+            seed: Vec::new(),
             deadline: None,
         }
     }
@@ -262,8 +347,12 @@ impl Qp {
                 self.guarded[row.group] = true;
             }
         }
+        self.assemble_objective(model, trust);
+        if let Some(step) = self.guessed_step(model, x) {
+            return QpOutcome::Step(step);
+        }
         loop {
-            let step = match self.solve_guarded(model, x, trust) {
+            let step = match self.solve_guarded(model, x) {
                 Ok(step) => step,
                 Err(status) => return QpOutcome::Failed(status),
             };
@@ -277,13 +366,94 @@ impl Qp {
                 }
             }
             if !overshoot {
+                self.seed = (0..self.limits.len()).filter(|&r| self.limits[r].slack(&next) < ACTIVE).collect();
                 return QpOutcome::Step(step);
             }
         }
     }
 
-    fn solve_guarded(&mut self, model: &ConvexModel, x: &[f64], trust: f64) -> Result<Vec<f64>, SolverStatus> {
-        self.assemble(model, x, trust);
+    /// The subproblem's solution from a guess of the limits active at it, if the guess is right:
+    /// none at first, then the rows the last guess's step broke added and those it held with a
+    /// multiplier of the wrong sign released, at most [`GUESSES`] times. A guess is right when its
+    /// step, the minimizer of the objective with the guessed rows at their bounds, keeps every
+    /// other limit, leaves every hinge flat and holds each guessed row by a multiplier of the
+    /// right sign: the subproblem's KKT conditions, which make that step its solution, since the
+    /// subproblem is convex. Each guess is a few triangular solves with one factorization of `P`,
+    /// in place of Clarabel's interior-point iterations. A model with norms is left to Clarabel:
+    /// a norm is nowhere flat.
+    fn guessed_step(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
+        if !model.norms.is_empty() || self.seed.len() > MAX_GUESSED {
+            return None;
+        }
+        let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
+        if !self.newton.as_ref().is_some_and(|f| f.pattern.matches(n_free, &self.p.rows, &self.p.cols)) {
+            self.newton = Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols));
+        }
+        let newton = self.newton.as_mut()?;
+        newton.factor(&self.p.values)?;
+        let mut unconstrained: Vec<f64> = self.q[..n_free].iter().map(|g| -g).collect();
+        newton.solve(&mut unconstrained);
+        let mut is_active = vec![false; self.limits.len()];
+        let mut active: Vec<Guessed> = Vec::new();
+        for &r in &self.seed {
+            is_active[r] = true;
+            active.push(Guessed::new(&self.limits[r], r, newton, dof, n));
+        }
+        let mut step = vec![0.0; n * dof];
+        for _ in 0..GUESSES {
+            let k = active.len();
+            let schur = DMatrix::from_fn(k, k, |i, j| active[i].dot(&active[j].solved));
+            let residual = DVector::from_fn(k, |i, _| active[i].dot(&unconstrained) - self.limits[active[i].row].slack(x));
+            let multipliers = solve_semidefinite(schur, residual);
+            let free = &mut step[dof..dof + n_free];
+            free.copy_from_slice(&unconstrained);
+            for (lambda, guessed) in multipliers.iter().zip(&active) {
+                free.iter_mut().zip(&guessed.solved).for_each(|(d, s)| *d -= lambda * s);
+            }
+            let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
+            // The worst broken row of each knot's joint: its control points on either side share
+            // the knot's velocity, and rows for both at once can be dependent.
+            let mut broken: Vec<(usize, f64)> = Vec::new();
+            for (r, row) in self.limits.iter().enumerate().filter(|(r, _)| !is_active[*r]) {
+                let slack = row.slack(&next);
+                if slack >= 0.0 {
+                    continue;
+                }
+                match broken.iter_mut().find(|(b, _)| row.group != RATES && self.limits[*b].group == row.group) {
+                    Some(worst) if worst.1 > slack => *worst = (r, slack),
+                    Some(_) => {}
+                    None => broken.push((r, slack)),
+                }
+            }
+            let released = multipliers.iter().any(|&lambda| lambda < 0.0);
+            if broken.is_empty() && !released {
+                // A row left out as dependent holds only if it is consistent with the others.
+                if active.iter().any(|g| self.limits[g.row].slack(&next) < -HELD) {
+                    return None;
+                }
+                self.seed = active.iter().zip(multipliers.iter()).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
+                let hinges_flat = model.hinges.iter().all(|h| h.constant + h.entries.iter().map(|&(i, a)| a * step[i]).sum::<f64>() < 0.0);
+                return hinges_flat.then_some(step);
+            }
+            let mut kept = multipliers.iter().map(|&lambda| lambda >= 0.0);
+            active.retain(|g| {
+                let keep = kept.next().unwrap_or(true);
+                is_active[g.row] = keep;
+                keep
+            });
+            if active.len() + broken.len() > MAX_GUESSED {
+                return None;
+            }
+            for (r, _) in broken {
+                is_active[r] = true;
+                active.push(Guessed::new(&self.limits[r], r, newton, dof, n));
+            }
+        }
+        None
+    }
+
+    fn solve_guarded(&mut self, model: &ConvexModel, x: &[f64]) -> Result<Vec<f64>, SolverStatus> {
+        self.assemble_rows(model, x);
         let n_vars = self.q.len();
         let m = self.b.len();
         // Terms may come and go between iterations (collision pairs near enough to matter): the
@@ -335,15 +505,12 @@ impl Qp {
         }
     }
 
-    fn assemble(&mut self, model: &ConvexModel, x: &[f64], trust: f64) {
+    /// The objective over the steps and slacks: `P` (upper triangle) and `q`.
+    fn assemble_objective(&mut self, model: &ConvexModel, trust: f64) {
         let (dof, n) = (self.dof, self.n_timesteps);
         let n_free = self.n_free;
-        let n_hinges = model.hinges.len();
         self.p.clear();
-        self.a.clear();
         self.q.clear();
-        self.b.clear();
-        self.cones.clear();
 
         // Objective: the banded Hessian's upper triangle over free waypoints, every entry the
         // terms can write kept (zero or not), so that the pattern stays the same between steps.
@@ -373,7 +540,16 @@ impl Qp {
         self.q.extend_from_slice(&model.gradient[dof..dof + n_free]);
         self.q.extend(model.hinges.iter().map(|h| h.weight));
         self.q.extend(model.norms.iter().map(|s| s.weight));
+    }
 
+    /// The rows and cones: the limits in force at `x`, then the hinges and norms.
+    fn assemble_rows(&mut self, model: &ConvexModel, x: &[f64]) {
+        let (dof, n) = (self.dof, self.n_timesteps);
+        let n_free = self.n_free;
+        let n_hinges = model.hinges.len();
+        self.a.clear();
+        self.b.clear();
+        self.cones.clear();
         let mut row = 0;
         for limit in self.limits.iter().filter(|row| row.group == RATES || self.guarded[row.group]) {
             for &(i, coefficient) in &limit.form {
@@ -413,6 +589,34 @@ impl Qp {
             row += 4;
         }
     }
+}
+
+/// Solves `S l = r` for `S` positive semidefinite by a Cholesky factorization that leaves out each
+/// row whose pivot is below 1e-9 of its diagonal (a row that depends on earlier ones), with its
+/// unknown at zero.
+fn solve_semidefinite(mut s: DMatrix<f64>, mut r: DVector<f64>) -> DVector<f64> {
+    let k = r.len();
+    let mut kept = vec![true; k];
+    for j in 0..k {
+        let pivot = s[(j, j)] - (0..j).map(|m| s[(j, m)].powi(2)).sum::<f64>();
+        if pivot <= 1e-9 * s[(j, j)] {
+            kept[j] = false;
+            (j..k).for_each(|i| s[(i, j)] = 0.0);
+            continue;
+        }
+        let root = pivot.sqrt();
+        s[(j, j)] = root;
+        for i in j + 1..k {
+            s[(i, j)] = (s[(i, j)] - (0..j).map(|m| s[(i, m)] * s[(j, m)]).sum::<f64>()) / root;
+        }
+    }
+    for j in 0..k {
+        r[j] = if kept[j] { (r[j] - (0..j).map(|m| s[(j, m)] * r[m]).sum::<f64>()) / s[(j, j)] } else { 0.0 };
+    }
+    for j in (0..k).rev() {
+        r[j] = if kept[j] { (r[j] - (j + 1..k).map(|m| s[(m, j)] * r[m]).sum::<f64>()) / s[(j, j)] } else { 0.0 };
+    }
+    r
 }
 
 /// Column of the step of trajectory index `i`, or `None` at the fixed waypoints.
@@ -491,7 +695,10 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
 mod tests {
     use std::sync::Arc;
 
+    use nalgebra::Vector3;
+
     use super::*;
+    use crate::costs::Norm;
     use crate::{Limits, Robot};
 
     /// With no limit near and a model separable in the variables, the subproblem's step is
@@ -529,6 +736,35 @@ mod tests {
         assert!((step[big] + trust).abs() < 1e-6, "the large gradient's step is {}", step[big]);
     }
 
+    /// A subproblem whose step runs into velocity limits, solved from a guess of its active rows,
+    /// has the solution Clarabel finds with every row in it.
+    #[test]
+    fn a_guessed_step_is_clarabels_solution() {
+        let robot = Arc::new(Robot::iiwa14());
+        let (n, dof, trust) = (20, robot.dof(), 0.3);
+        let problem = Problem::new(robot.clone(), n, 0.1, vec![0.0; dof], vec![0.5; dof], Limits::of(&robot)).unwrap();
+        let mut model = ConvexModel::new(dof, n);
+        for t in 1..n - 1 {
+            model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
+        }
+        // Pulls waypoints 3 and 12 by more than the velocity limits allow.
+        model.add_linear(1.0, 3, std::iter::repeat_n(1.0, dof));
+        model.add_linear(1.0, 12, (0..dof).map(|j| if j % 2 == 0 { -1.0 } else { 1.0 }));
+        let x = problem.straight_line();
+        let mut qp = Qp::new(&problem, 100);
+        qp.guard_all();
+        (qp.settings.tol_gap_abs, qp.settings.tol_gap_rel, qp.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
+        qp.assemble_objective(&model, trust);
+        let guessed = qp.guessed_step(&model, &x).expect("the active rows are found");
+        let solved = qp.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
+        let next: Vec<f64> = x.iter().zip(&guessed).map(|(a, d)| a + d).collect();
+        let active = qp.limits.iter().filter(|row| row.slack(&next) < ACTIVE).count();
+        assert!(active >= 4, "{active} rows are active");
+        let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(gap < 1e-6, "the steps differ by {gap}");
+        assert!((model.value_at(&guessed) - model.value_at(&solved)).abs() < 1e-6 * model.value_at(&solved).abs().max(1.0));
+    }
+
     /// A deadline stops Clarabel inside a subproblem, and a subproblem without one is solved by
     /// the same kept solver.
     #[test]
@@ -538,6 +774,8 @@ mod tests {
         let problem = Problem::new(robot.clone(), n, 0.1, vec![0.0; dof], vec![0.5; dof], Limits::of(&robot)).unwrap();
         let mut model = ConvexModel::new(dof, n);
         model.add_linear(1.0, 5, std::iter::repeat_n(1.0, dof));
+        // A norm keeps the subproblem from being solved by a guess of its active rows.
+        model.add_norm(Norm { weight: 1.0, constant: Vector3::new(0.1, 0.0, 0.0), entries: vec![(5 * dof, Vector3::x())] });
         let mut qp = Qp::new(&problem, 100);
         qp.deadline = Some(Instant::now());
         assert!(matches!(qp.solve(&model, &problem.straight_line(), 0.1), QpOutcome::Failed(SolverStatus::CallbackTerminated)));
