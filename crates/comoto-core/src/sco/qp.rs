@@ -410,6 +410,11 @@ impl Qp {
             for (lambda, guessed) in multipliers.iter().zip(&active) {
                 free.iter_mut().zip(&guessed.solved).for_each(|(d, s)| *d -= lambda * s);
             }
+            // A hinge that a guess's step leaves sloped is left to Clarabel: a guess of the
+            // limits cannot flatten it.
+            if model.hinges.iter().any(|h| h.constant + h.entries.iter().map(|&(i, a)| a * step[i]).sum::<f64>() >= 0.0) {
+                return None;
+            }
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
             // The worst broken row of each knot's joint: its control points on either side share
             // the knot's velocity, and rows for both at once can be dependent.
@@ -432,8 +437,7 @@ impl Qp {
                     return None;
                 }
                 self.seed = active.iter().zip(multipliers.iter()).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
-                let hinges_flat = model.hinges.iter().all(|h| h.constant + h.entries.iter().map(|&(i, a)| a * step[i]).sum::<f64>() < 0.0);
-                return hinges_flat.then_some(step);
+                return Some(step);
             }
             let mut kept = multipliers.iter().map(|&lambda| lambda >= 0.0);
             active.retain(|g| {
