@@ -28,8 +28,9 @@
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
-//! keeps the last solver it built ([`SPARE`]), so the next solve of the same structure, such as a
-//! receding horizon's next step, starts by updating its values.
+//! keeps the last solver it built ([`SPARE`]) and its last factorization of an objective
+//! ([`SPARE_NEWTON`]), so the next solve of the same structure, such as a receding horizon's next
+//! step, starts by updating their values.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
 //! slack per hinge and one per norm. Rows, in cone order: the guarded position limits, the
@@ -206,6 +207,8 @@ struct Built {
 thread_local! {
     /// The solver of this thread's last subproblem, for the next with the same structure.
     static SPARE: RefCell<Option<Built>> = const { RefCell::new(None) };
+    /// ...and its last factorization of a subproblem's objective.
+    static SPARE_NEWTON: RefCell<Option<Newton>> = const { RefCell::new(None) };
 }
 
 /// The outcome of one QP solve.
@@ -276,6 +279,9 @@ impl Drop for Qp {
         if let (Some(patterns), Some(solver)) = (self.patterns.take(), self.solver.take()) {
             let built = Built { patterns, cones: std::mem::take(&mut self.cones), max_iter: self.settings.max_iter, solver };
             SPARE.with(|spare| *spare.borrow_mut() = Some(built));
+        }
+        if let Some(newton) = self.newton.take() {
+            SPARE_NEWTON.with(|spare| *spare.borrow_mut() = Some(newton));
         }
     }
 }
@@ -386,8 +392,10 @@ impl Qp {
             return None;
         }
         let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
-        if !self.newton.as_ref().is_some_and(|f| f.pattern.matches(n_free, &self.p.rows, &self.p.cols)) {
-            self.newton = Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols));
+        let fits = |newton: &Newton| newton.pattern.matches(n_free, &self.p.rows, &self.p.cols);
+        if !self.newton.as_ref().is_some_and(fits) {
+            let spare = SPARE_NEWTON.with(|spare| spare.borrow_mut().take()).filter(fits);
+            self.newton = spare.or_else(|| Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols)));
         }
         let newton = self.newton.as_mut()?;
         newton.factor(&self.p.values)?;
