@@ -15,8 +15,8 @@
 //! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
 //! points of every segment, linear in the waypoints: each side of each is a [`LimitRow`], built
 //! once per problem. Position limits are rows only at the knots within reach of one ([`GUARD`]
-//! trust sizes, at most [`GUARD_CAP`]), or that a step has pushed past one; once guarded, a knot
-//! stays so for the rest of the solve, which keeps the pattern.
+//! trust sizes, at most [`GUARD_CAP`]), or that a step has pushed past one, and only on that
+//! side; once guarded, a knot's side stays so for the rest of the solve, which keeps the pattern.
 //!
 //! Most subproblems never reach Clarabel: their solution is found from a guess of the limit rows
 //! active at it (those of the last subproblem's solution, then those the guess's step breaks),
@@ -236,8 +236,10 @@ struct LimitRow {
     form: Vec<(usize, f64)>,
     offset: f64,
     bound: f64,
-    /// The rows guarded together: the position limits of one knot's joint (its free index), or
-    /// [`RATES`].
+    /// The rows guarded together: one side of the position limits of one knot's joint (twice its
+    /// free index, plus one for the lower side), or [`RATES`]. Guarding both sides at once carried
+    /// rows that are never near (`cargo bench --bench suite`: T = 20 p95 4.0-4.2 ms against
+    /// 3.5-3.6 by sides).
     group: usize,
 }
 
@@ -268,7 +270,7 @@ pub(crate) struct Qp {
     seed: Vec<usize>,
     /// Every limit of the problem, each side its own row.
     limits: Vec<LimitRow>,
-    /// Free knots whose position limits are rows of the subproblem.
+    /// The sides of the free knots' position limits that are rows of the subproblem.
     guarded: Vec<bool>,
     /// When Clarabel stops, between two of its iterations, whatever the subproblem's progress.
     pub deadline: Option<Instant>,
@@ -321,7 +323,7 @@ impl Qp {
         let n_free = (n_timesteps - 2) * dof;
         let limits = limit_rows(problem);
         Self {
-            guarded: vec![false; n_free],
+            guarded: vec![false; 2 * n_free],
             limits,
             dof,
             n_timesteps,
@@ -666,9 +668,11 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     let (dof, n, dt) = (problem.robot().dof(), problem.n_timesteps(), problem.dt_s());
     let limits = problem.limits();
     let mut rows = Vec::new();
-    let mut add = |(form, offset): (Vec<(usize, f64)>, f64), lower: f64, upper: f64, group: usize| {
-        for (sign, bound) in [(1.0, upper), (-1.0, -lower)] {
+    // A position limit's rows are guarded by the side of its knot's joint (`Some` free index).
+    let mut add = |(form, offset): (Vec<(usize, f64)>, f64), lower: f64, upper: f64, knot: Option<usize>| {
+        for (side, (sign, bound)) in [(1.0, upper), (-1.0, -lower)].into_iter().enumerate() {
             if bound.is_finite() {
+                let group = knot.map_or(RATES, |k| 2 * k + side);
                 rows.push(LimitRow { form: form.iter().map(|&(i, c)| (i, sign * c)).collect(), offset: sign * offset, bound, group });
             }
         }
@@ -678,7 +682,7 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
         for j in 0..dof {
             let (lower, upper) = (limits.lower[j] + POSITION_MARGIN, limits.upper[j] - POSITION_MARGIN);
             for form in [waypoint_form(problem, before, t - 1, j), waypoint_form(problem, after, t, j)] {
-                add(form, lower, upper, (t - 1) * dof + j);
+                add(form, lower, upper, Some((t - 1) * dof + j));
             }
         }
     }
@@ -686,7 +690,7 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
         for k in 0..n - 1 {
             for (j, v_max) in v.iter().enumerate() {
                 let bound = v_max * (1.0 - RATE_MARGIN);
-                add(waypoint_form(problem, spline::velocity_control(dt), k, j), -bound, bound, RATES);
+                add(waypoint_form(problem, spline::velocity_control(dt), k, j), -bound, bound, None);
             }
         }
     }
@@ -695,7 +699,7 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
             for (j, a_max) in a.iter().enumerate() {
                 let bound = a_max * (1.0 - RATE_MARGIN);
                 for form in spline::acceleration_ends(dt) {
-                    add(waypoint_form(problem, form, k, j), -bound, bound, RATES);
+                    add(waypoint_form(problem, form, k, j), -bound, bound, None);
                 }
             }
         }
