@@ -19,12 +19,14 @@
 //! side; once guarded, a knot's side stays so for the rest of the solve, which keeps the pattern.
 //!
 //! Most subproblems never reach Clarabel: their solution is found from a guess of the limit rows
-//! active at it (those of the last subproblem's solution, then those the guess's step breaks),
-//! checked by the KKT conditions, with one factorization of the objective's `P` and a few
-//! triangular solves ([`Qp::solve`]'s first step). On the suite (`cargo bench --bench suite`, two
-//! runs beside the build before) the T = 20 median went from 4.1 to 1.2-1.6 ms and the p95 from
-//! 8.4-8.9 to 5.7-6.3 ms; the ticks after a tick from 0.96 to 0.48-0.51 ms; T = 100 the same
-//! (30-41 against 38-39 ms). Clarabel solves the rest: a guess that fails, a model with norms.
+//! active at it (those of the last subproblem's solution, then those the guess's step breaks) and
+//! of the hinges held at their kinks, checked by the KKT conditions, with one factorization of the
+//! objective's `P` and a few triangular solves ([`Qp::solve`]'s first step). On the suite
+//! (`cargo bench --bench suite`, two runs beside the build before) the T = 20 median went from 4.1
+//! to 1.2-1.6 ms and the p95 from 8.4-8.9 to 5.7-6.3 ms; the ticks after a tick from 0.96 to
+//! 0.48-0.51 ms; T = 100 the same (30-41 against 38-39 ms). Guessing the hinges too took the
+//! obstacle problems of `benches/suite.py` from a median of 7.3-7.6 to 5.8-5.9 ms. Clarabel solves
+//! the rest: a guess that fails, a model with norms.
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
@@ -122,20 +124,23 @@ const HELD: f64 = 1e-9;
 /// A limit row this near its bound (rad, or rad/s) at Clarabel's solution counts as active there.
 const ACTIVE: f64 = 1e-6;
 
-/// A limit row guessed active, `a . delta <= b`: `a` over the free steps, sparse, and `P^-1 a`.
+/// A row of a guess, `a . delta <= b` (a limit row, or a hinge's argument at most zero): `a` over
+/// the free steps, sparse, and `P^-1 a`.
 struct Guessed {
     row: usize,
     form: Vec<(usize, f64)>,
+    bound: f64,
     solved: Vec<f64>,
 }
 
 impl Guessed {
-    fn new(limit: &LimitRow, row: usize, newton: &mut Newton, dof: usize, n_timesteps: usize) -> Self {
-        let form: Vec<(usize, f64)> = limit.form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect();
+    /// The row `row` of `form . delta <= bound`, `form` over the trajectory's indices.
+    fn new(form: &[(usize, f64)], bound: f64, row: usize, newton: &mut Newton, dof: usize, n_timesteps: usize) -> Self {
+        let form: Vec<(usize, f64)> = form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect();
         let mut solved = vec![0.0; newton.ldl.D.len()];
         form.iter().for_each(|&(col, c)| solved[col] += c);
         newton.solve(&mut solved);
-        Self { row, form, solved }
+        Self { row, form, bound, solved }
     }
 
     /// `a . v`.
@@ -380,15 +385,19 @@ impl Qp {
         }
     }
 
-    /// The subproblem's solution from a guess of the limits active at it, if the guess is right:
-    /// none at first, then the rows the last guess's step broke added and those it held with a
-    /// multiplier of the wrong sign released, at most [`GUESSES`] times. A guess is right when its
-    /// step, the minimizer of the objective with the guessed rows at their bounds, keeps every
-    /// other limit, leaves every hinge flat and holds each guessed row by a multiplier of the
-    /// right sign: the subproblem's KKT conditions, which make that step its solution, since the
-    /// subproblem is convex. Each guess is a few triangular solves with one factorization of `P`,
-    /// in place of Clarabel's interior-point iterations. A model with norms is left to Clarabel:
-    /// a norm is nowhere flat.
+    /// The subproblem's solution from a guess of the limits active at it and of the hinges at
+    /// their kinks, if the guess is right. At first the last subproblem's active rows are guessed,
+    /// and the hinges that `x` breaks at their kinks, the others flat. Then, at most [`GUESSES`]
+    /// times: the rows the last guess's step broke are added and those it held with a negative
+    /// multiplier released; a flat hinge the step breaks is put at its kink, and one held there
+    /// with a negative multiplier is flat again; one held with a multiplier above its weight,
+    /// which is sloped at the solution, leaves the subproblem to Clarabel. A guess is right when
+    /// its step, the minimizer of the objective with the guessed rows at their bounds, keeps every
+    /// other limit and flat hinge and holds each guessed row by a multiplier within its bounds:
+    /// the subproblem's KKT conditions, which make that step its solution, since the subproblem
+    /// is convex. Each guess is a few triangular solves with one factorization of `P`, in place
+    /// of Clarabel's interior-point iterations. A model with norms is left to Clarabel: a norm's
+    /// subgradients at its kink are no row.
     fn guessed_step(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
         if !model.norms.is_empty() || self.seed.len() > MAX_GUESSED {
             return None;
@@ -407,24 +416,32 @@ impl Qp {
         let mut active: Vec<Guessed> = Vec::new();
         for &r in &self.seed {
             is_active[r] = true;
-            active.push(Guessed::new(&self.limits[r], r, newton, dof, n));
+            active.push(Guessed::new(&self.limits[r].form, self.limits[r].slack(x), r, newton, dof, n));
         }
+        // A hinge is guessed flat, or at its kink (`a . delta = -c`, a row whose multiplier is
+        // between 0 and the hinge's weight, its subgradients); one sloped at the solution, whose
+        // weight cannot hold it at its kink, is left to Clarabel.
+        let mut at_kink: Vec<bool> = model.hinges.iter().map(|h| h.constant >= 0.0).collect();
+        let mut hinge_rows: Vec<Option<Guessed>> = model.hinges.iter().map(|_| None).collect();
         let mut step = vec![0.0; n * dof];
         for _ in 0..GUESSES {
-            let k = active.len();
-            let schur = DMatrix::from_fn(k, k, |i, j| active[i].dot(&active[j].solved));
-            let residual = DVector::from_fn(k, |i, _| active[i].dot(&unconstrained) - self.limits[active[i].row].slack(x));
+            let kinked: Vec<usize> = (0..at_kink.len()).filter(|&h| at_kink[h]).collect();
+            for &h in &kinked {
+                let hinge = &model.hinges[h];
+                hinge_rows[h].get_or_insert_with(|| Guessed::new(&hinge.entries, -hinge.constant, h, newton, dof, n));
+            }
+            let rows: Vec<&Guessed> = active.iter().chain(kinked.iter().filter_map(|&h| hinge_rows[h].as_ref())).collect();
+            let k = rows.len();
+            let schur = DMatrix::from_fn(k, k, |i, j| rows[i].dot(&rows[j].solved));
+            let residual = DVector::from_fn(k, |i, _| rows[i].dot(&unconstrained) - rows[i].bound);
             let multipliers = solve_semidefinite(schur, residual);
             let free = &mut step[dof..dof + n_free];
             free.copy_from_slice(&unconstrained);
-            for (lambda, guessed) in multipliers.iter().zip(&active) {
-                free.iter_mut().zip(&guessed.solved).for_each(|(d, s)| *d -= lambda * s);
+            for (lambda, row) in multipliers.iter().zip(&rows) {
+                free.iter_mut().zip(&row.solved).for_each(|(d, s)| *d -= lambda * s);
             }
-            // A hinge that a guess's step leaves sloped is left to Clarabel: a guess of the
-            // limits cannot flatten it.
-            if model.hinges.iter().any(|h| h.constant + h.entries.iter().map(|&(i, a)| a * step[i]).sum::<f64>() >= 0.0) {
-                return None;
-            }
+            // A dependent row left out holds only if it is consistent with the others.
+            let consistent = rows.iter().all(|g| g.dot(free) - g.bound <= HELD);
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
             // The worst broken row of each knot's joint: its control points on either side share
             // the knot's velocity, and rows for both at once can be dependent.
@@ -440,16 +457,32 @@ impl Qp {
                     None => broken.push((r, slack)),
                 }
             }
-            let released = multipliers.iter().any(|&lambda| lambda < 0.0);
-            if broken.is_empty() && !released {
-                // A row left out as dependent holds only if it is consistent with the others.
-                if active.iter().any(|g| self.limits[g.row].slack(&next) < -HELD) {
+            let (limit_multipliers, hinge_multipliers) = multipliers.as_slice().split_at(active.len());
+            let mut moved = false;
+            for (h, hinge) in model.hinges.iter().enumerate() {
+                if !at_kink[h] && hinge.constant + hinge.entries.iter().map(|&(i, a)| a * step[i]).sum::<f64>() > 0.0 {
+                    at_kink[h] = true;
+                    moved = true;
+                }
+            }
+            for (&h, &mu) in kinked.iter().zip(hinge_multipliers) {
+                if mu > model.hinges[h].weight {
                     return None;
                 }
-                self.seed = active.iter().zip(multipliers.iter()).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
+                if mu < 0.0 {
+                    at_kink[h] = false;
+                    moved = true;
+                }
+            }
+            let released = limit_multipliers.iter().any(|&lambda| lambda < 0.0);
+            if broken.is_empty() && !released && !moved {
+                if !consistent {
+                    return None;
+                }
+                self.seed = active.iter().zip(limit_multipliers).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
                 return Some(step);
             }
-            let mut kept = multipliers.iter().map(|&lambda| lambda >= 0.0);
+            let mut kept = limit_multipliers.iter().map(|&lambda| lambda >= 0.0);
             active.retain(|g| {
                 let keep = kept.next().unwrap_or(true);
                 is_active[g.row] = keep;
@@ -460,7 +493,7 @@ impl Qp {
             }
             for (r, _) in broken {
                 is_active[r] = true;
-                active.push(Guessed::new(&self.limits[r], r, newton, dof, n));
+                active.push(Guessed::new(&self.limits[r].form, self.limits[r].slack(x), r, newton, dof, n));
             }
         }
         None
@@ -714,7 +747,7 @@ mod tests {
     use nalgebra::Vector3;
 
     use super::*;
-    use crate::costs::Norm;
+    use crate::costs::{Hinge, Norm};
     use crate::{Limits, Robot};
 
     /// With no limit near and a model separable in the variables, the subproblem's step is
@@ -779,6 +812,52 @@ mod tests {
         let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(gap < 1e-6, "the steps differ by {gap}");
         assert!((model.value_at(&guessed) - model.value_at(&solved)).abs() < 1e-6 * model.value_at(&solved).abs().max(1.0));
+    }
+
+    /// Hinges that a subproblem's step reaches are held at their kinks by a guess, as Clarabel
+    /// holds them, while their weights can; one whose weight cannot is left to Clarabel.
+    #[test]
+    fn a_guess_holds_hinges_at_their_kinks() {
+        let robot = Arc::new(Robot::iiwa14());
+        let (n, dof, trust) = (20, robot.dof(), 0.3);
+        let problem = Problem::new(robot.clone(), n, 0.1, vec![0.0; dof], vec![0.5; dof], Limits::of(&robot)).unwrap();
+        let x = problem.straight_line();
+        let with_hinges = |weight: f64| {
+            let mut model = ConvexModel::new(dof, n);
+            for t in 1..n - 1 {
+                model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
+            }
+            // Pulls joint 0 of waypoint 8 up and joints 1 and 2 of waypoint 4 apart, past
+            // hinges on how far they may go; a velocity limit binds at waypoint 12.
+            model.add_linear(1.0, 8, (0..dof).map(|j| if j == 0 { -1.0 } else { 0.0 }));
+            model.add_linear(1.0, 4, (0..dof).map(|j| match j {
+                1 => -1.0,
+                2 => 1.0,
+                _ => 0.0,
+            }));
+            model.add_linear(1.0, 12, std::iter::repeat_n(1.0, dof));
+            model.add_hinge(Hinge { weight, constant: -0.05, entries: vec![(8 * dof, 1.0)] });
+            model.add_hinge(Hinge { weight, constant: -0.1, entries: vec![(4 * dof + 1, 1.0), (4 * dof + 2, -1.0)] });
+            // ...and one that stays flat.
+            model.add_hinge(Hinge { weight, constant: -1.0, entries: vec![(8 * dof + 3, 1.0)] });
+            model
+        };
+        let model = with_hinges(10.0);
+        let mut qp = Qp::new(&problem, 100);
+        qp.guard_all();
+        (qp.settings.tol_gap_abs, qp.settings.tol_gap_rel, qp.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
+        qp.assemble_objective(&model, trust);
+        let guessed = qp.guessed_step(&model, &x).expect("the hinges are held at their kinks");
+        let solved = qp.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
+        let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(gap < 1e-6, "the steps differ by {gap}");
+        for h in &model.hinges[..2] {
+            let argument = h.constant + h.entries.iter().map(|&(i, a)| a * guessed[i]).sum::<f64>();
+            assert!(argument.abs() < 1e-9, "a hinge's argument is {argument}, not at its kink");
+        }
+        let weak = with_hinges(0.1);
+        qp.assemble_objective(&weak, trust);
+        assert!(qp.guessed_step(&weak, &x).is_none(), "a weak hinge is pulled past its kink");
     }
 
     /// A deadline stops Clarabel inside a subproblem, and a subproblem without one is solved by
