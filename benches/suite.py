@@ -100,20 +100,21 @@ def planner_for(problem, **settings):
     return comoto.Planner(_ROBOT, timesteps=problem.timesteps, dt=problem.dt, **settings)
 
 
-def plan(planner, problem):
-    """CoMOTO from the problem's nominal."""
+def plan(planner, problem, from_nominal=False):
+    """CoMOTO as the planner makes it (on a long horizon, through a coarser plan first), or from
+    the problem's nominal only."""
     nominal = planner.nominal(problem.start, problem.goal, obstacles=problem.obstacles)
     return planner.plan(problem.start, problem.goal, problem.human, nominal=nominal, target_object=TARGET, candidate_goals=GOALS,
-                        obstacles=problem.obstacles)
+                        obstacles=problem.obstacles, initial=nominal if from_nominal else None)
 
 
-def solve(problems, **settings):
+def solve(problems, from_nominal=False, **settings):
     """Solve every problem; one record per problem."""
     planners = {}
     records = []
     for p in problems:
         planner = planners.setdefault(p.timesteps, planner_for(p, **settings))
-        result = plan(planner, p)
+        result = plan(planner, p, from_nominal)
         traj = result.trajectory
         lo, _, hi, _ = traj.extremes(0)
         active = (traj.peak_ratio(_ROBOT.velocity_limits).max() > 0.999
@@ -151,7 +152,8 @@ def main():
     args = parser.parse_args()
     problems, people = make_suite(args.seed, args.n20, args.n100, args.data)
     solve(problems[:3])  # warm up
-    records, reference = solve(problems), solve(problems, **TIGHT)
+    # The reference solves from the nominal alone: no shortcut of the planner's is in it.
+    records, reference = solve(problems), solve(problems, from_nominal=True, **TIGHT)
     print(f"{len(problems)} problems, {people} people, seed {args.seed}; limits: the URDF's position and velocity limits")
     for timesteps in (20, 100):
         s = summary(records, reference, timesteps)

@@ -114,7 +114,7 @@ fn replans(robot: &Arc<Robot>, planner: &Planner, problems: &[Problem]) {
             };
             let solve = |from: &[f64]| {
                 let runs: Vec<_> = (0..3)
-                    .map(|_| next.plan_from(state.clone(), Some(velocity.clone()), p.goal.clone(), &scene, &Weights::default(), &[], from).unwrap())
+                    .map(|_| next.plan_from(state.clone(), Some(velocity.clone()), p.goal.clone(), &scene, &Weights::default(), &[], Some(from)).unwrap())
                     .collect();
                 let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s * 1e3).collect();
                 run_times.sort_by(f64::total_cmp);

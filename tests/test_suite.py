@@ -23,7 +23,7 @@ def problems():
 
 def test_suite_problems_keep_the_limits_and_reach_the_goal_near_the_reference(problems):
     # solve() checks every trajectory against the limits along the motion (Trajectory.check_limits).
-    records, reference = suite.solve(problems), suite.solve(problems, **suite.TIGHT)
+    records, reference = suite.solve(problems), suite.solve(problems, from_nominal=True, **suite.TIGHT)
     for r, ref in zip(records, reference):
         assert r["status"] == "Converged", r
         assert r["objective"] <= ref["objective"] * 1.02 + 1e-9
@@ -33,11 +33,13 @@ def test_suite_problems_keep_the_limits_and_reach_the_goal_near_the_reference(pr
     np.testing.assert_array_equal(result.trajectory.positions[-1], problems[0].goal)
 
 
-def test_the_same_problem_gives_the_same_answer_twice_and_from_two_threads(problems):
-    planner = suite.planner_for(problems[1])
+# A problem at T = 20, and the one at T = 100, planned through a coarser plan first.
+@pytest.mark.parametrize("index", [1, -1])
+def test_the_same_problem_gives_the_same_answer_twice_and_from_two_threads(problems, index):
+    planner = suite.planner_for(problems[index])
 
     def plan():
-        return suite.plan(planner, problems[1]).trajectory.positions
+        return suite.plan(planner, problems[index]).trajectory.positions
 
     expected = plan()
     np.testing.assert_array_equal(plan(), expected)

@@ -220,9 +220,12 @@ class Planner:
         candidate_goals = as_float_array(np.reshape(candidate_goals, (-1, 3)) if np.size(candidate_goals) else np.zeros((0, 3)), "candidate_goals", shape=(None, 3))
         if nominal is None:
             nominal = self.nominal(start, goal, obstacles).trajectory
-        nominal = getattr(nominal, "trajectory", nominal)
-        nominal = as_float_array(getattr(nominal, "positions", nominal), "nominal", shape=(self.timesteps, self.robot.dof))
-        return human._core, nominal, tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
+        return human._core, self._waypoints(nominal, "nominal"), tuple(target_object), candidate_goals, weights.as_dict(), self._obstacles(obstacles)
+
+    def _waypoints(self, value, name):
+        """A (timesteps, dof) array from an array, a Trajectory or a PlanResult."""
+        value = getattr(value, "trajectory", value)
+        return as_float_array(getattr(value, "positions", value), name, shape=(self.timesteps, self.robot.dof))
 
     def plan(self, start, goal, human, nominal=None, target_object=None, candidate_goals=(), obstacles=(), weights=None, initial=None,
              start_velocity=None, clearance=None):
@@ -242,9 +245,11 @@ class Planner:
             End-effector goals an observer considers besides the true one (legibility).
         obstacles : sequence of obstacles, kept ``d_safe`` away.
         weights : Weights, optional; the planner's by default.
-        initial : (timesteps, dof) array or Trajectory, optional
+        initial : (timesteps, dof) array, Trajectory or PlanResult, optional
             Where the optimization starts (a warm start, such as the previous plan moved on by the
-            time elapsed); the nominal by default.
+            time elapsed). By default the nominal, or on a horizon of more than 40 waypoints a
+            plan on 20 over the same horizon, made from the nominal first: the optimum moves little
+            with the waypoints, and its subproblems are a fraction of the size.
         start_velocity : (dof,) array, optional
             The robot's joint velocities as the plan begins (within the velocity limits); at rest
             by default. The plan's motion starts with them.
@@ -256,7 +261,7 @@ class Planner:
         start, goal = self._q(start, "start"), self._q(goal, "goal")
         args = self._scene(human, nominal, target_object, candidate_goals, weights, start, goal, obstacles)
         if initial is not None:
-            initial = as_float_array(getattr(initial, "positions", initial), "initial", shape=(self.timesteps, self.robot.dof))
+            initial = self._waypoints(initial, "initial")
         if start_velocity is not None:
             start_velocity = as_float_array(start_velocity, "start_velocity", shape=(self.robot.dof,))
         if clearance is not None:

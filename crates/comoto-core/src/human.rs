@@ -85,4 +85,49 @@ impl HumanPrediction {
     pub fn precision(&self, t: usize, i: usize) -> &Matrix3<f64> {
         &self.precisions[t * self.n_joints() + i]
     }
+
+    /// The prediction at fractional timesteps `at` (each clamped to `0..=n_timesteps - 1`): means
+    /// and covariances interpolated linearly between the timesteps on either side, which keeps
+    /// the covariances positive definite.
+    pub fn interpolated(&self, at: &[f64]) -> Result<Self> {
+        let last = self.n_timesteps - 1;
+        let (mut means, mut covariances) = (Vec::new(), Vec::new());
+        for &u in at {
+            let u = u.clamp(0.0, last as f64);
+            let k = (u.floor() as usize).min(last.saturating_sub(1));
+            let (s, next) = (u - k as f64, (k + 1).min(last));
+            for i in 0..self.n_joints() {
+                means.push(self.mean(k, i) * (1.0 - s) + self.mean(next, i) * s);
+                covariances.push(self.covariance(k, i) * (1.0 - s) + self.covariance(next, i) * s);
+            }
+        }
+        Self::new(at.len(), self.joint_names.clone(), means, covariances)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Means and covariances linear in time are interpolated exactly, and clamped at the ends.
+    #[test]
+    fn interpolation_between_timesteps_is_linear() {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let mean = |t: f64, i: usize| Vector3::new(t, 2.0 * t - i as f64, 0.5);
+        let covariance = |t: f64, i: usize| Matrix3::from_diagonal(&Vector3::new(1.0 + t, 2.0 + i as f64, 1.0 + 0.5 * t)) + Matrix3::repeat(0.1 * t);
+        let grid: Vec<(f64, usize)> = (0..4).flat_map(|t| (0..2).map(move |i| (t as f64, i))).collect();
+        let means = grid.iter().map(|&(t, i)| mean(t, i)).collect();
+        let covariances = grid.iter().map(|&(t, i)| covariance(t, i)).collect();
+        let prediction = HumanPrediction::new(4, names, means, covariances).unwrap();
+        let at = [0.0, 0.25, 1.5, 2.9, 3.0, 7.0];
+        let resampled = prediction.interpolated(&at).unwrap();
+        assert_eq!(resampled.n_timesteps(), at.len());
+        for (k, &u) in at.iter().enumerate() {
+            let u = u.min(3.0);
+            for i in 0..2 {
+                assert!((resampled.mean(k, i) - mean(u, i)).norm() < 1e-12);
+                assert!((resampled.covariance(k, i) - covariance(u, i)).norm() < 1e-12);
+            }
+        }
+    }
 }

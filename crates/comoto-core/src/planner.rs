@@ -2,6 +2,7 @@
 //! weights (spec: ALGORITHMS sections 4 and 6.1).
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use nalgebra::Vector3;
 
@@ -10,12 +11,21 @@ use crate::geometry::Obstacle;
 use crate::human::HumanPrediction;
 use crate::problem::{Limits, Problem};
 use crate::sco::{ScoResult, ScoSettings, solve};
+use crate::spline;
 use crate::trajectory::RobotPoints;
 use crate::{Error, Result, Robot};
 
 /// The most obstacles a problem may have: each adds a distance query per link and waypoint to
 /// every step of the optimizer, so a cluttered scene wants a coarser model (fewer, larger shapes).
 pub const MAX_OBSTACLES: usize = 256;
+
+/// A CoMOTO plan from the nominal with more waypoints than twice this starts from a plan of this
+/// many over the same horizon, the same problem with coarser waypoints: the optimum moves little
+/// with them, and its subproblems are a fraction of the size. On the suite's T = 100 problems
+/// (`benches/suite.py`) the fine solves went from 6.5 to 2.5 subproblems (medians), at objectives
+/// within 0.1 % of the solves from the nominal, most of them lower; `cargo bench --bench suite`,
+/// two runs beside the build before: T = 100 median 88-95 -> 42-50 ms, max 215-226 -> 98-107 ms.
+pub const COARSE_TIMESTEPS: usize = 20;
 
 /// Weights of the CoMOTO objective; `None` leaves a term out.
 ///
@@ -273,14 +283,15 @@ impl Planner {
         solve(&self.nominal_problem(start, goal, obstacles)?, None, &self.settings.sco)
     }
 
-    /// Plans with CoMOTO from the nominal trajectory.
+    /// Plans with CoMOTO from the nominal trajectory (through a coarser plan first on a long
+    /// horizon, see [`COARSE_TIMESTEPS`]).
     pub fn plan(&self, start: Vec<f64>, goal: Vec<f64>, scene: &Scene, weights: &Weights, obstacles: &[Obstacle]) -> Result<ScoResult> {
-        self.plan_from(start, None, goal, scene, weights, obstacles, &scene.nominal)
+        self.plan_from(start, None, goal, scene, weights, obstacles, None)
     }
 
     /// Plans with CoMOTO from `initial` (`n_timesteps x dof`), a warm start such as the previous
-    /// plan moved on by the time elapsed since, for a robot moving at `start_velocity` (at rest
-    /// when `None`).
+    /// plan moved on by the time elapsed since, or as [`Planner::plan`] does when `None`, for a
+    /// robot moving at `start_velocity` (at rest when `None`).
     #[allow(clippy::too_many_arguments)]
     pub fn plan_from(
         &self,
@@ -290,9 +301,59 @@ impl Planner {
         scene: &Scene,
         weights: &Weights,
         obstacles: &[Obstacle],
-        initial: &[f64],
+        initial: Option<&[f64]>,
     ) -> Result<ScoResult> {
-        let problem = self.comoto_problem_from(start, start_velocity, goal, scene, weights, obstacles)?;
-        solve(&problem, Some(initial), &self.settings.sco)
+        let started = Instant::now();
+        let problem = self.comoto_problem_from(start.clone(), start_velocity.clone(), goal.clone(), scene, weights, obstacles)?;
+        let coarse = match initial {
+            None if self.settings.n_timesteps > 2 * COARSE_TIMESTEPS => Some(self.coarse_plan(start, start_velocity, goal, scene, weights, obstacles)?),
+            _ => None,
+        };
+        let from = initial.or_else(|| coarse.as_ref().and_then(|(_, fine)| fine.as_deref())).unwrap_or(&scene.nominal);
+        // The coarse plan's time counts against the time limit.
+        let mut settings = self.settings.sco.clone();
+        if let Some(limit) = &mut settings.time_limit_s {
+            *limit = (*limit - started.elapsed().as_secs_f64()).max(f64::MIN_POSITIVE);
+        }
+        let mut result = solve(&problem, Some(from), &settings)?;
+        if let Some((coarse, _)) = coarse {
+            result.iterations += coarse.iterations;
+            result.qp_solves += coarse.qp_solves;
+            result.timings.convexify_s += coarse.timings.convexify_s;
+            result.timings.qp_s += coarse.timings.qp_s;
+            result.timings.evaluate_s += coarse.timings.evaluate_s;
+            result.timings.total_s = started.elapsed().as_secs_f64();
+        }
+        Ok(result)
+    }
+
+    /// The plan over the same horizon with [`COARSE_TIMESTEPS`] waypoints, the person and the
+    /// nominal resampled to them, and its trajectory at this planner's waypoints if it converged.
+    fn coarse_plan(
+        &self,
+        start: Vec<f64>,
+        start_velocity: Option<Vec<f64>>,
+        goal: Vec<f64>,
+        scene: &Scene,
+        weights: &Weights,
+        obstacles: &[Obstacle],
+    ) -> Result<(ScoResult, Option<Vec<f64>>)> {
+        let s = &self.settings;
+        let (n, dof) = (s.n_timesteps, self.robot.dof());
+        let dt = (n - 1) as f64 * s.dt_s / (COARSE_TIMESTEPS - 1) as f64;
+        let times: Vec<f64> = (0..COARSE_TIMESTEPS).map(|k| k as f64 * dt).collect();
+        let at_rest = vec![0.0; dof];
+        let velocity = start_velocity.as_deref().unwrap_or(&at_rest);
+        let coarse_scene = Scene {
+            human: Arc::new(scene.human.interpolated(&times.iter().map(|t| t / s.dt_s).collect::<Vec<_>>())?),
+            nominal: spline::sample(&scene.nominal, dof, s.dt_s, velocity, &times).0,
+            ..scene.clone()
+        };
+        let planner = Planner { robot: self.robot.clone(), settings: PlannerSettings { n_timesteps: COARSE_TIMESTEPS, dt_s: dt, ..s.clone() } };
+        let problem = planner.comoto_problem_from(start, start_velocity.clone(), goal, &coarse_scene, weights, obstacles)?;
+        let coarse = solve(&problem, Some(&coarse_scene.nominal), &s.sco)?;
+        let fine_times: Vec<f64> = (0..n).map(|k| k as f64 * s.dt_s).collect();
+        let fine = coarse.status.is_success().then(|| spline::sample(&coarse.trajectory, dof, dt, velocity, &fine_times).0);
+        Ok((coarse, fine))
     }
 }

@@ -244,10 +244,10 @@ impl PyPlanner {
             robot_radius,
         });
         let (start, goal) = (vector(start), vector(goal));
-        let initial: Vec<f64> = initial.map_or_else(|| args.scene.nominal.clone(), |a| a.as_array().iter().copied().collect());
+        let initial: Option<Vec<f64>> = initial.map(|a| a.as_array().iter().copied().collect());
         let start_velocity = start_velocity.map(vector);
         let result = py
-            .detach(|| guarded(|| self.inner.plan_from(start, start_velocity, goal, &args.scene, &args.weights, &args.obstacles, &initial)))?;
+            .detach(|| guarded(|| self.inner.plan_from(start, start_velocity, goal, &args.scene, &args.weights, &args.obstacles, initial.as_deref())))?;
         result_dict(py, result, self.inner.robot().dof())
     }
 
