@@ -310,8 +310,15 @@ impl Planner {
             _ => None,
         };
         let from = initial.or_else(|| coarse.as_ref().and_then(|(_, fine)| fine.as_deref())).unwrap_or(&scene.nominal);
-        // The coarse plan's time counts against the time limit.
+        // The coarse plan's time counts against the time limit, and the penalty starts a round
+        // below the one that held its constraints: on the suite's T = 100 obstacle problems
+        // (`benches/suite.py`) three of five took 16 to 18 subproblems against 18 to 20 from the
+        // usual start, the objectives at most 0.29 % above the tight-tolerance reference (0.18 %);
+        // from that penalty itself 12 and 0.71 %.
         let mut settings = self.settings.sco.clone();
+        if let Some((coarse, Some(_))) = &coarse {
+            settings.initial_merit_error_coeff = coarse.merit_coeff / settings.merit_coeff_increase_ratio;
+        }
         if let Some(limit) = &mut settings.time_limit_s {
             *limit = (*limit - started.elapsed().as_secs_f64()).max(f64::MIN_POSITIVE);
         }

@@ -181,6 +181,8 @@ pub struct ScoResult {
     pub objective: f64,
     /// Sum of the constraint terms at the result.
     pub constraint_violation: f64,
+    /// The penalty coefficient of the constraint terms the solve ended with.
+    pub merit_coeff: f64,
     /// Times.
     pub timings: Timings,
 }
@@ -235,12 +237,12 @@ fn shortest_duration(problem: &Problem, qp_max_iter: u32, out_of_time: impl Fn()
 }
 
 /// The result of a solve that never started.
-fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut TrajectoryState, started: Instant) -> ScoResult {
+fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut TrajectoryState, merit_coeff: f64, started: Instant) -> ScoResult {
     state.update(problem.robot(), problem.points(), &x);
     let (objective, constraint_violation) = merit_parts(problem, state);
     let timings = Timings { total_s: started.elapsed().as_secs_f64(), ..Timings::default() };
     let velocities = spline::knot_velocities(&x, problem.robot().dof(), problem.dt_s(), problem.start_velocity());
-    ScoResult { costs: problem.term_values(state), trajectory: x, velocities, status, iterations: 0, qp_solves: 1, objective, constraint_violation, timings }
+    ScoResult { costs: problem.term_values(state), trajectory: x, velocities, status, iterations: 0, qp_solves: 1, objective, constraint_violation, merit_coeff, timings }
 }
 
 /// Optimizes `problem` from `initial` (by default the joint-space straight line from start to goal).
@@ -278,13 +280,13 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                     None if out_of_time() => format!("{reached}; the time limit stopped the search for a duration that does"),
                     None => "no motion within the limits reaches the goal, however long it takes".to_string(),
                 };
-                return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));
+                return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, settings.initial_merit_error_coeff, started));
             }
         }
         // What the waypoints cannot change: the start moving a joint past its limit.
         if let Some(v) = spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits()) {
             let reason = format!("the start velocity takes {}", v.describe(problem.robot()));
-            return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, started));
+            return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, settings.initial_merit_error_coeff, started));
         }
     }
     state.update(problem.robot(), problem.points(), &x);
@@ -298,7 +300,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     let (mut costs, mut violation) = merit_parts(problem, &state);
     let mut mu = settings.initial_merit_error_coeff.max(MIN_PENALTY_SHARE * costs.abs());
     if let Some(term) = non_finite_term(problem, &state) {
-        return Ok(unsolved(problem, x, ScoStatus::NonFinite(format!("the {term} term is not finite at the initial trajectory")), &mut state, started));
+        return Ok(unsolved(problem, x, ScoStatus::NonFinite(format!("the {term} term is not finite at the initial trajectory")), &mut state, mu, started));
     }
 
     'penalty: for _ in 0..settings.max_merit_coeff_increases {
@@ -405,6 +407,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         qp_solves,
         objective: costs,
         constraint_violation: violation,
+        merit_coeff: mu,
         timings,
     })
 }
