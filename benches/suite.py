@@ -120,7 +120,8 @@ def solve(problems, from_nominal=False, **settings):
         active = (traj.peak_ratio(_ROBOT.velocity_limits).max() > 0.999
                   or np.any(hi > _ROBOT.upper_limits - 1e-3) or np.any(lo < _ROBOT.lower_limits + 1e-3))
         traj.check_limits(_ROBOT.lower_limits, _ROBOT.upper_limits, _ROBOT.velocity_limits)
-        records.append({"T": p.timesteps, "time": result.solve_time, "qp": result.timings["qp"], "iterations": result.iterations,
+        records.append({"T": p.timesteps, "time": result.solve_time, "qp": result.timings["qp"], "clarabel": result.timings["clarabel"],
+                        "iterations": result.iterations,
                         "qps": result.qp_solves, "status": result.status, "objective": result.objective, "active": active})
     return records
 
@@ -135,7 +136,8 @@ def summary(records, reference, timesteps):
     return {
         "problems": len(rows), "median ms": np.median(times), "p95 ms": np.percentile(times, 95), "max ms": times.max(),
         "iterations": np.median([r["iterations"] for r, _ in rows]), "QPs": np.median([r["qps"] for r, _ in rows]),
-        "Clarabel %": 100 * sum(r["qp"] for r, _ in rows) / sum(r["time"] for r, _ in rows),
+        "subproblems %": 100 * sum(r["qp"] for r, _ in rows) / sum(r["time"] for r, _ in rows),
+        "Clarabel %": 100 * sum(r["clarabel"] for r, _ in rows) / sum(r["time"] for r, _ in rows),
         "converged %": 100 * np.mean([r["status"] == "Converged" for r, _ in rows]),
         "limits active %": 100 * np.mean([r["active"] for r, _ in rows]),
         "references converged": len(gap), "gap <= 0.5 %": 100 * np.mean(gap <= 0.5), "mean gap %": gap.mean(), "max gap %": gap.max(),

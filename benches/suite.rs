@@ -3,8 +3,9 @@
 //! (dt = 0.02 s). Each draws a start and a goal within the position limits that the velocity
 //! limits allow within the horizon (no joint needs more than 60 % of it at its speed limit), and a
 //! person reaching across the robot's path, shifted by up to 15 cm. Prints the median, p95 and max
-//! solve time (the median of 3 runs of each problem), iterations, subproblems, the share of time
-//! in Clarabel and of problems converged. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <=
+//! solve time (the median of 3 runs of each problem), iterations, subproblems, the shares of time
+//! in the subproblems and in Clarabel (the rest of a subproblem is its guesses of the active rows),
+//! and of problems converged. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <=
 //! 15 ms; at T = 100: median <= 20 ms. Then five receding-horizon ticks in a row after each T = 20
 //! plan ([`replans`]). The Python runner `benches/suite.py` adds predicted people,
 //! obstacles and a tight-tolerance quality reference.
@@ -181,7 +182,8 @@ fn main() {
     for (n, dt, count) in [(20, 0.1, 100), (100, 0.02, 20)] {
         let planner = Planner::new(robot.clone(), PlannerSettings { n_timesteps: n, dt_s: dt, ..Default::default() }).unwrap();
         let problems = suite(&planner, count, 7);
-        let (mut times, mut iterations, mut qps, mut qp_s, mut total_s, mut converged) = (Vec::new(), Vec::new(), Vec::new(), 0.0, 0.0, 0);
+        let (mut times, mut iterations, mut qps, mut converged) = (Vec::new(), Vec::new(), Vec::new(), 0);
+        let (mut qp_s, mut clarabel_s, mut total_s) = (0.0, 0.0, 0.0);
         for p in &problems {
             let runs: Vec<_> = (0..3).map(|_| planner.plan(p.start.clone(), p.goal.clone(), &p.scene, &Weights::default(), &[]).unwrap()).collect();
             let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s).collect();
@@ -191,6 +193,7 @@ fn main() {
             iterations.push(r.iterations as f64);
             qps.push(r.qp_solves as f64);
             qp_s += r.timings.qp_s;
+            clarabel_s += r.timings.clarabel_s;
             total_s += r.timings.total_s;
             converged += r.status.is_success() as usize;
         }
@@ -199,9 +202,9 @@ fn main() {
         }
         println!(
             "T = {n:>3}, {count} problems: solve median {:.2} ms, p95 {:.2} ms, max {:.2} ms; iterations {:.0}, subproblems {:.0} (medians); \
-             Clarabel {:.0} % of the time; {:.0} % converged",
+             subproblems {:.0} % of the time, Clarabel {:.0} %; {:.0} % converged",
             percentile(&times, 50.0), percentile(&times, 95.0), times[times.len() - 1], percentile(&iterations, 50.0), percentile(&qps, 50.0),
-            100.0 * qp_s / total_s, 100.0 * converged as f64 / count as f64
+            100.0 * qp_s / total_s, 100.0 * clarabel_s / total_s, 100.0 * converged as f64 / count as f64
         );
         if n == 20 {
             replans(&robot, &planner, &problems);

@@ -328,6 +328,7 @@ impl Planner {
             result.qp_solves += coarse.qp_solves;
             result.timings.convexify_s += coarse.timings.convexify_s;
             result.timings.qp_s += coarse.timings.qp_s;
+            result.timings.clarabel_s += coarse.timings.clarabel_s;
             result.timings.evaluate_s += coarse.timings.evaluate_s;
             result.timings.total_s = started.elapsed().as_secs_f64();
         }

@@ -125,7 +125,7 @@ fn result_dict<'py>(py: Python<'py>, result: ScoResult, dof: usize) -> PyResult<
     d.set_item("objective", result.objective)?;
     d.set_item("constraint_violation", result.constraint_violation)?;
     let t = result.timings;
-    d.set_item("timings", HashMap::from([("total", t.total_s), ("convexify", t.convexify_s), ("qp", t.qp_s), ("evaluate", t.evaluate_s)]))?;
+    d.set_item("timings", HashMap::from([("total", t.total_s), ("convexify", t.convexify_s), ("qp", t.qp_s), ("clarabel", t.clarabel_s), ("evaluate", t.evaluate_s)]))?;
     Ok(d)
 }
 

@@ -156,8 +156,10 @@ pub struct Timings {
     pub total_s: f64,
     /// Building the convex models.
     pub convexify_s: f64,
-    /// Clarabel.
+    /// The convex subproblems: guesses of their active rows, and Clarabel.
     pub qp_s: f64,
+    /// Clarabel's part of them: building, updating and solving its problems.
+    pub clarabel_s: f64,
     /// Evaluating candidate trajectories.
     pub evaluate_s: f64,
 }
@@ -397,6 +399,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
     if let (true, Some(v)) = (status.is_success(), spline::limit_violation(&x, dof, problem.dt_s(), problem.start_velocity(), problem.limits())) {
         status = ScoStatus::LimitsViolated(v.describe(problem.robot()));
     }
+    timings.clarabel_s = qp.clarabel_s;
     timings.total_s = started.elapsed().as_secs_f64();
     Ok(ScoResult {
         costs: problem.term_values(&state),

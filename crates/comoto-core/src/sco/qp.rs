@@ -279,6 +279,8 @@ pub(crate) struct Qp {
     guarded: Vec<bool>,
     /// When Clarabel stops, between two of its iterations, whatever the subproblem's progress.
     pub deadline: Option<Instant>,
+    /// Seconds spent in Clarabel so far.
+    pub clarabel_s: f64,
 }
 
 impl Drop for Qp {
@@ -344,6 +346,7 @@ impl Qp {
             newton: None,
             seed: Vec::new(),
             deadline: None,
+            clarabel_s: 0.0,
         }
     }
 
@@ -364,6 +367,14 @@ impl Qp {
         if let Some(step) = self.guessed_step(model, x) {
             return QpOutcome::Step(step);
         }
+        let clock = Instant::now();
+        let outcome = self.clarabel_step(model, x);
+        self.clarabel_s += clock.elapsed().as_secs_f64();
+        outcome
+    }
+
+    /// The subproblem solved by Clarabel, with the limits it breaks guarded until it breaks none.
+    fn clarabel_step(&mut self, model: &ConvexModel, x: &[f64]) -> QpOutcome {
         loop {
             let step = match self.solve_guarded(model, x) {
                 Ok(step) => step,
