@@ -25,6 +25,9 @@ pub const MAX_OBSTACLES: usize = 256;
 /// (`benches/suite.py`) the fine solves went from 6.5 to 2.5 subproblems (medians), at objectives
 /// within 0.1 % of the solves from the nominal, most of them lower; `cargo bench --bench suite`,
 /// two runs beside the build before: T = 100 median 88-95 -> 42-50 ms, max 215-226 -> 98-107 ms.
+/// The same problems at T = 41, 50 and 70 took 30 to 37 % less time at the median, objectives
+/// 0.03 % apart on average. With the paper's limits (none binding) T = 50 took 12 % longer
+/// (`cargo bench --bench sco`: 3.7 -> 4.2 ms) and T = 100 17 % less (8.0 -> 6.7 ms).
 pub const COARSE_TIMESTEPS: usize = 20;
 
 /// Weights of the CoMOTO objective; `None` leaves a term out.
