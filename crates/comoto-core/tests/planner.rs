@@ -5,7 +5,7 @@ mod common;
 use std::sync::Arc;
 
 use common::{Q_FAR, Q_START, paper_limits, reaching_person};
-use comoto_core::{Obstacle, Planner, PlannerSettings, Robot, Scene, Shape, Weights};
+use comoto_core::{Obstacle, Planner, PlannerSettings, Robot, ScoSettings, Scene, Shape, Weights};
 use nalgebra::{Isometry3, Vector3};
 
 fn planner() -> Planner {
@@ -64,4 +64,34 @@ fn the_nominal_goes_around_a_box_with_the_margin() {
     }
     // Within the optimizer's constraint tolerance (0.1 mm) of the margin.
     assert!(clearance >= 0.025 - 1e-4, "clearance {clearance}");
+}
+
+/// A plan on more than 40 waypoints starts from a coarser plan over the same horizon; it must end
+/// where a tight solve from the nominal does, within the real limits and exactly at the goal.
+#[test]
+fn a_long_plan_through_a_coarse_one_ends_at_the_optimum_within_the_limits() {
+    let robot = Arc::new(Robot::iiwa14());
+    let (n, dt) = (60, 2.0 / 59.0);
+    let planner = Planner::new(robot.clone(), PlannerSettings { n_timesteps: n, dt_s: dt, ..Default::default() }).unwrap();
+    let (start, goal) = (vec![0.0, 0.3, 0.0, -1.2, 0.0, 1.0, 0.0], vec![0.8, 0.6, 0.3, -0.8, 0.4, 1.2, 0.5]);
+    let nominal = planner.nominal(start.clone(), goal.clone(), &[]).unwrap();
+    let times: Vec<f64> = (0..n).map(|t| t as f64 * dt).collect();
+    let scene = Scene {
+        human: Arc::new(common::reaching_person_at(&times, 2.0)),
+        target_object: Vector3::new(0.5, 0.2, 0.08),
+        candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
+        nominal: nominal.trajectory.clone(),
+        clearance: None,
+    };
+    let result = planner.plan(start.clone(), goal.clone(), &scene, &Weights::default(), &[]).unwrap();
+    assert!(result.status.is_success(), "{:?}", result.status);
+    assert_eq!(&result.trajectory[(n - 1) * 7..], &goal[..]);
+    let limits = comoto_core::Limits::of(&robot);
+    assert!(comoto_core::spline::limit_violation(&result.trajectory, 7, dt, &[0.0; 7], &limits).is_none());
+    let tight = ScoSettings { min_approx_improve: 1e-9, min_approx_improve_frac: 1e-9, max_iter: 200, ..Default::default() };
+    let reference = Planner::new(robot, PlannerSettings { n_timesteps: n, dt_s: dt, sco: tight, ..Default::default() }).unwrap();
+    let reference = reference.plan_from(start, None, goal, &scene, &Weights::default(), &[], Some(&nominal.trajectory)).unwrap();
+    assert!(reference.status.is_success(), "{:?}", reference.status);
+    let gap = (result.objective - reference.objective) / reference.objective.abs();
+    assert!(gap < 5e-3, "{} against the reference's {}", result.objective, reference.objective);
 }
