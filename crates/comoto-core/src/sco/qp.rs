@@ -109,8 +109,13 @@ impl Pattern {
 }
 
 /// Guesses of the active limits tried before a subproblem goes to Clarabel: on the suite's T = 20
-/// problems, with no seed, 7 % of the right guesses were the seventh or eighth.
-const GUESSES: usize = 8;
+/// problems, with no seed, 7 % of the right guesses were the seventh or eighth. With 8, 122 of the
+/// core suite's 491 failed guesses at T = 20 ran out of them (the rest hit [`MAX_GUESSED`]); 12
+/// (`cargo bench --bench suite`, four runs beside 8: T = 20 p95 5.8-6.8 against 6.0-11.5 ms, the
+/// ticks' max 3.7-5.5 against 4.7-8.1 ms; `benches/suite.py`, two runs: T = 20 median 3.4 -> 2.9
+/// ms, p95 20.4-21.1 -> 18.5-18.6 ms, max 36-38 -> 34 ms, T = 100 p95 168 -> 143 ms, the objectives
+/// within the same band). 16 did no better.
+const GUESSES: usize = 12;
 
 /// ...each of at most this many rows: beyond, a guess costs more than it is likely to save. On
 /// the suite (`cargo bench --bench suite`), 24 rows took the T = 20 median to 2.4 ms, 48 and 96 to
