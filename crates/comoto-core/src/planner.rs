@@ -27,7 +27,9 @@ pub const MAX_OBSTACLES: usize = 256;
 /// two runs beside the build before: T = 100 median 88-95 -> 42-50 ms, max 215-226 -> 98-107 ms.
 /// The same problems at T = 41, 50 and 70 took 30 to 37 % less time at the median, objectives
 /// 0.03 % apart on average. With the paper's limits (none binding) T = 50 took 12 % longer
-/// (`cargo bench --bench sco`: 3.7 -> 4.2 ms) and T = 100 17 % less (8.0 -> 6.7 ms).
+/// (`cargo bench --bench sco`: 3.7 -> 4.2 ms) and T = 100 17 % less (8.0 -> 6.7 ms). Coarse plans
+/// on 14 or 30 waypoints took the core suite's T = 100 median to 31-33 or 29-41 ms, against
+/// 22-26 ms on 20 in the same runs.
 pub const COARSE_TIMESTEPS: usize = 20;
 
 /// Weights of the CoMOTO objective; `None` leaves a term out.
