@@ -317,9 +317,9 @@ impl Planner {
         let from = initial.or_else(|| coarse.as_ref().and_then(|(_, fine)| fine.as_deref())).unwrap_or(&scene.nominal);
         // The coarse plan's time counts against the time limit, and the penalty starts a round
         // below the one that held its constraints: on the suite's T = 100 obstacle problems
-        // (`benches/suite.py`) three of five took 16 to 18 subproblems against 18 to 20 from the
-        // usual start, the objectives at most 0.29 % above the tight-tolerance reference (0.18 %);
-        // from that penalty itself 12 and 0.71 %.
+        // (`benches/suite.py`) two of five took 13 and 16 subproblems against 19 and 20 from the
+        // usual start, the objectives at most 0.29 % above the tight-tolerance reference (0.18 %
+        // before); from that penalty itself, 12 each and 0.71 %.
         let mut settings = self.settings.sco.clone();
         if let Some((coarse, Some(_))) = &coarse {
             settings.initial_merit_error_coeff = coarse.merit_coeff / settings.merit_coeff_increase_ratio;
@@ -363,8 +363,7 @@ impl Planner {
             ..scene.clone()
         };
         let planner = Planner { robot: self.robot.clone(), settings: PlannerSettings { n_timesteps: COARSE_TIMESTEPS, dt_s: dt, ..s.clone() } };
-        let problem = planner.comoto_problem_from(start, start_velocity.clone(), goal, &coarse_scene, weights, obstacles)?;
-        let coarse = solve(&problem, Some(&coarse_scene.nominal), &s.sco)?;
+        let coarse = planner.plan_from(start, start_velocity.clone(), goal, &coarse_scene, weights, obstacles, Some(&coarse_scene.nominal))?;
         let fine_times: Vec<f64> = (0..n).map(|k| k as f64 * s.dt_s).collect();
         let fine = coarse.status.is_success().then(|| spline::sample(&coarse.trajectory, dof, dt, velocity, &fine_times).0);
         Ok((coarse, fine))

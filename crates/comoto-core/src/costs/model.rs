@@ -23,6 +23,13 @@ pub struct Hinge {
     pub entries: Vec<(usize, f64)>,
 }
 
+impl Hinge {
+    /// The hinge's argument, `constant + a . delta`, at step `delta`.
+    pub fn argument(&self, delta: &[f64]) -> f64 {
+        self.constant + self.entries.iter().map(|&(i, a)| a * delta[i]).sum::<f64>()
+    }
+}
+
 /// `w * || constant + sum J_i delta_i ||` with 3-vectors `J_i`: a second-order cone.
 #[derive(Debug, Clone)]
 pub struct Norm {
@@ -193,7 +200,7 @@ impl ConvexModel {
             }
         }
         for h in &self.hinges {
-            value += h.weight * (h.constant + h.entries.iter().map(|&(i, a)| a * delta[i]).sum::<f64>()).max(0.0);
+            value += h.weight * h.argument(delta).max(0.0);
         }
         for n in &self.norms {
             value += n.weight * (n.constant + n.entries.iter().fold(Vector3::zeros(), |acc, (i, c)| acc + c * delta[*i])).norm();

@@ -476,7 +476,7 @@ impl Qp {
             let (limit_multipliers, hinge_multipliers) = multipliers.as_slice().split_at(active.len());
             let mut moved = false;
             for (h, hinge) in model.hinges.iter().enumerate() {
-                if !at_kink[h] && hinge.constant + hinge.entries.iter().map(|&(i, a)| a * step[i]).sum::<f64>() > 0.0 {
+                if !at_kink[h] && hinge.argument(&step) > 0.0 {
                     at_kink[h] = true;
                     moved = true;
                 }
@@ -868,7 +868,7 @@ mod tests {
         let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(gap < 1e-6, "the steps differ by {gap}");
         for h in &model.hinges[..2] {
-            let argument = h.constant + h.entries.iter().map(|&(i, a)| a * guessed[i]).sum::<f64>();
+            let argument = h.argument(&guessed);
             assert!(argument.abs() < 1e-9, "a hinge's argument is {argument}, not at its kink");
         }
         let weak = with_hinges(0.1);
