@@ -195,6 +195,27 @@ fn velocity_and_acceleration_limits_hold_along_the_motion() {
     }
 }
 
+#[test]
+fn a_start_within_the_limits_but_not_their_margins_with_no_motion_left_is_limits_infeasible() {
+    // Joint a1 covers in two segments just under what its speed limit allows from rest to rest on
+    // three waypoints: the straight line keeps the limit, but no motion keeps the margin the
+    // subproblems keep inside it (the two middle velocity controls sum to twice its speed), as a
+    // warm start at a speed limit resampled to other waypoints may not.
+    let robot = iiwa();
+    let limits = Limits::of(&robot);
+    let (dt, speed) = (0.1, limits.velocity.as_ref().unwrap()[0]);
+    let start = vec![0.0; 7];
+    let mut goal = start.clone();
+    goal[0] = speed * (1.0 - 1e-6) * dt;
+    let mut problem = Problem::new(robot, 3, dt, start, goal, limits.clone()).unwrap();
+    problem.add_cost(1.0, Box::new(JointVelocity)).unwrap();
+    assert_eq!(comoto_core::spline::limit_violation(&problem.straight_line(), 7, dt, &[0.0; 7], &limits), None);
+    let status = solve(&problem, None, &ScoSettings::default()).unwrap().status;
+    let ScoStatus::LimitsInfeasible(reason) = status else { panic!("{status:?}") };
+    let shortest: f64 = reason.rsplit("takes ").next().unwrap().trim_end_matches(" s").parse().unwrap();
+    assert!(reason.contains("in 0.200 s") && (0.2..0.201).contains(&shortest), "{reason}");
+}
+
 /// The squared velocity cost, undefined (NaN) wherever joint 0 goes above `ceiling`.
 struct UndefinedAbove(f64);
 

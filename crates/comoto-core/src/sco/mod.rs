@@ -8,6 +8,8 @@ mod qp;
 
 use std::time::{Duration, Instant};
 
+use clarabel::solver::SolverStatus;
+
 use crate::costs::ConvexModel;
 use crate::problem::Problem;
 use crate::spline;
@@ -238,6 +240,19 @@ fn shortest_duration(problem: &Problem, qp_max_iter: u32, out_of_time: impl Fn()
     Some((upper * (problem.n_timesteps() - 1) as f64, true))
 }
 
+/// Why no motion of `problem` keeps its limits, and how long the shortest that does takes.
+fn limits_infeasible(problem: &Problem, qp_max_iter: u32, out_of_time: impl Fn() -> bool) -> ScoStatus {
+    let duration = (problem.n_timesteps() - 1) as f64 * problem.dt_s();
+    let reached = format!("no motion within the limits reaches the goal in {duration:.3} s");
+    let out_of_time = &out_of_time;
+    ScoStatus::LimitsInfeasible(match shortest_duration(problem, qp_max_iter, out_of_time) {
+        Some((shortest, true)) => format!("{reached}; the shortest takes {shortest:.3} s"),
+        Some((feasible, false)) => format!("{reached}; one takes {feasible:.3} s (the time limit stopped the search for the shortest)"),
+        None if out_of_time() => format!("{reached}; the time limit stopped the search for a duration that does"),
+        None => "no motion within the limits reaches the goal, however long it takes".to_string(),
+    })
+}
+
 /// The result of a solve that never started.
 fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut TrajectoryState, merit_coeff: f64, started: Instant) -> ScoResult {
     state.update(problem.robot(), problem.points(), &x);
@@ -274,15 +289,8 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
         match projection.solve(&model, &x, 1.0) {
             QpOutcome::Step(step) => x.iter_mut().zip(&step).for_each(|(a, d)| *a += d),
             QpOutcome::Failed(_) => {
-                let duration = (n - 1) as f64 * problem.dt_s();
-                let reached = format!("no motion within the limits reaches the goal in {duration:.3} s");
-                let reason = match shortest_duration(problem, settings.qp_max_iter, out_of_time) {
-                    Some((shortest, true)) => format!("{reached}; the shortest takes {shortest:.3} s"),
-                    Some((feasible, false)) => format!("{reached}; one takes {feasible:.3} s (the time limit stopped the search for the shortest)"),
-                    None if out_of_time() => format!("{reached}; the time limit stopped the search for a duration that does"),
-                    None => "no motion within the limits reaches the goal, however long it takes".to_string(),
-                };
-                return Ok(unsolved(problem, x, ScoStatus::LimitsInfeasible(reason), &mut state, settings.initial_merit_error_coeff, started));
+                let status = limits_infeasible(problem, settings.qp_max_iter, out_of_time);
+                return Ok(unsolved(problem, x, status, &mut state, settings.initial_merit_error_coeff, started));
             }
         }
         // What the waypoints cannot change: the start moving a joint past its limit.
@@ -343,6 +351,13 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                     QpOutcome::Step(step) => step,
                     QpOutcome::Failed(_) if out_of_time() => {
                         status = ScoStatus::DeadlineReached;
+                        break 'penalty;
+                    }
+                    // Only the limit rows can leave a subproblem without a solution, once `x` is
+                    // within the limits but not within their margins: a warm start at a speed
+                    // limit, resampled to other waypoints, say.
+                    QpOutcome::Failed(SolverStatus::PrimalInfeasible) => {
+                        status = limits_infeasible(problem, settings.qp_max_iter, out_of_time);
                         break 'penalty;
                     }
                     QpOutcome::Failed(s) => {
