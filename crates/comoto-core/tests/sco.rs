@@ -5,7 +5,7 @@ mod common;
 use std::sync::Arc;
 
 use common::Rng;
-use comoto_core::costs::{ConvexModel, Cost, JointVelocity, Smoothness};
+use comoto_core::costs::{ConvexModel, Cost, Hinge, JointVelocity, Smoothness};
 use comoto_core::{Limits, Problem, Robot, ScoSettings, ScoStatus, TrajectoryState, solve};
 
 /// `sum_t || q_t - target ||^2`: pulls every waypoint towards one configuration.
@@ -214,6 +214,49 @@ fn a_start_within_the_limits_but_not_their_margins_with_no_motion_left_is_limits
     let ScoStatus::LimitsInfeasible(reason) = status else { panic!("{status:?}") };
     let shortest: f64 = reason.rsplit("takes ").next().unwrap().trim_end_matches(" s").parse().unwrap();
     assert!(reason.contains("in 0.200 s") && (0.2..0.201).contains(&shortest), "{reason}");
+}
+
+/// A constraint `q_t[0]^2 <= bound^2` at every waypoint, as hinges: linearized, a step to the
+/// bound overshoots it by the step's square.
+struct Within(f64);
+
+impl Cost for Within {
+    fn name(&self) -> &'static str {
+        "within"
+    }
+
+    fn value(&self, state: &TrajectoryState) -> f64 {
+        (0..state.n_timesteps()).map(|t| (state.q(t)[0].powi(2) - self.0.powi(2)).max(0.0)).sum()
+    }
+
+    fn convexify(&self, state: &TrajectoryState, weight: f64, model: &mut ConvexModel) {
+        for t in 0..state.n_timesteps() {
+            let q = state.q(t)[0];
+            model.add_hinge(Hinge { weight, constant: q * q - self.0.powi(2), entries: vec![(t * state.dof(), 2.0 * q)] });
+        }
+    }
+}
+
+#[test]
+fn a_round_goes_on_while_its_step_would_take_the_violation_away() {
+    // The objective (4e4 at the start) dwarfs the penalty's share of the merit. Its multiplier
+    // at the optimum (a1 at 0.5, pulled to 2) is 3000 per waypoint; the penalty starts at 1 % of
+    // the objective, 400, and 4000 holds the constraint exactly. There the linearized steps
+    // overshoot the bound a little, and the convergence tests, relative to the merit, would end
+    // the round before the step that brings a1 back, raising the penalty to 40000.
+    let robot = iiwa();
+    let (start, goal) = (vec![0.0; 7], vec![0.0; 7]);
+    let limits = Limits::positions_of(&robot);
+    let mut problem = Problem::new(robot, 10, 0.1, start, goal, limits).unwrap();
+    problem.add_cost(1e3, Box::new(Pull(vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))).unwrap();
+    problem.add_constraint(Box::new(Within(0.5)));
+    let result = solve(&problem, None, &ScoSettings::default()).unwrap();
+    assert_eq!(result.status, ScoStatus::Converged);
+    assert!(result.constraint_violation < ScoSettings::default().constraint_tolerance);
+    assert!((3000.0..30000.0).contains(&result.merit_coeff), "penalty {}", result.merit_coeff);
+    for t in 1..9 {
+        assert!((result.trajectory[t * 7] - 0.5).abs() < 1e-3, "waypoint {t}: a1 at {}", result.trajectory[t * 7]);
+    }
 }
 
 /// The squared velocity cost, undefined (NaN) wherever joint 0 goes above `ceiling`.

@@ -41,6 +41,13 @@ pub struct Norm {
     pub entries: Vec<(usize, Vector3<f64>)>,
 }
 
+impl Norm {
+    /// The norm's argument, `constant + sum J_i delta_i`, at step `delta`.
+    pub fn argument(&self, delta: &[f64]) -> Vector3<f64> {
+        self.entries.iter().fold(self.constant, |acc, (i, c)| acc + c * delta[*i])
+    }
+}
+
 /// The convex model being assembled; see the module documentation.
 #[derive(Debug, Clone)]
 pub struct ConvexModel {
@@ -203,7 +210,7 @@ impl ConvexModel {
             value += h.weight * h.argument(delta).max(0.0);
         }
         for n in &self.norms {
-            value += n.weight * (n.constant + n.entries.iter().fold(Vector3::zeros(), |acc, (i, c)| acc + c * delta[*i])).norm();
+            value += n.weight * n.argument(delta).norm();
         }
         value
     }

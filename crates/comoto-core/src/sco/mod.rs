@@ -328,6 +328,7 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                 c.cost.convexify(&state, c.weight, &mut model);
                 undefined = undefined.or_else(|| (!model.is_finite()).then(|| c.cost.name()));
             }
+            let (constraint_hinges, constraint_norms) = (model.hinges.len(), model.norms.len());
             for c in problem.constraints() {
                 c.convexify(&state, mu, &mut model);
                 undefined = undefined.or_else(|| (!model.is_finite()).then(|| c.name()));
@@ -366,7 +367,14 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                     }
                 };
                 let model_improve = merit - model.value_at(&step);
-                if model_improve < settings.min_approx_improve || model_improve / merit.abs().max(1e-300) < settings.min_approx_improve_frac {
+                // The tests below weigh the model's improvement against the merit. Where the
+                // objective dwarfs the penalty's share (CoMOTO's is about 1e4), they would end a
+                // round whose step the model says takes most of the violation away, and the
+                // penalty would rise tenfold before that step is tried.
+                let model_violation = model.hinges[constraint_hinges..].iter().map(|h| h.argument(&step).max(0.0)).sum::<f64>()
+                    + model.norms[constraint_norms..].iter().map(|s| s.argument(&step).norm()).sum::<f64>();
+                let fixes = violation >= settings.constraint_tolerance && model_violation < 0.5 * violation;
+                if !fixes && (model_improve < settings.min_approx_improve || model_improve / merit.abs().max(1e-300) < settings.min_approx_improve_frac) {
                     converged = true;
                     break;
                 }
