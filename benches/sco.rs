@@ -9,8 +9,8 @@ mod common;
 use std::hint::black_box;
 use std::sync::Arc;
 
-use common::{Q_FAR, Q_START, paper_limits, reaching_person};
-use comoto_core::{Obstacle, Planner, PlannerSettings, Robot, Scene, Shape, Weights};
+use common::{Q_FAR, Q_START, paper_limits, reaching_person, reaching_scene};
+use comoto_core::{Obstacle, Planner, PlannerSettings, Robot, Shape, Weights};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Isometry3, Vector3};
 
@@ -25,13 +25,7 @@ fn comoto(c: &mut Criterion) {
     for n in [20, 50, 100] {
         let planner = planner(n);
         let nominal = planner.nominal(Q_START.to_vec(), Q_FAR.to_vec(), &[]).unwrap();
-        let scene = Scene {
-            human: Arc::new(reaching_person(n)),
-            target_object: Vector3::new(0.5, 0.2, 0.08),
-            candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
-            nominal: nominal.trajectory,
-            clearance: None,
-        };
+        let scene = reaching_scene(reaching_person(n), nominal.trajectory);
         let result = planner.plan(Q_START.to_vec(), Q_FAR.to_vec(), &scene, &Weights::default(), &[]).unwrap();
         println!(
             "T = {n}: {:?}, {} iterations, {} QPs; of {:.2} ms: convexify {:.2}, QP {:.2}, evaluate {:.2}",

@@ -16,7 +16,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{Rng, reaching_person_at};
+use common::{Rng, reaching_person_at, reaching_scene};
 use comoto_core::{HumanPrediction, Limits, Planner, PlannerSettings, Robot, Scene, ScoResult, Weights};
 use nalgebra::Vector3;
 
@@ -59,13 +59,7 @@ fn suite(planner: &Planner, count: usize, seed: u64) -> Vec<Problem> {
         let offset = Vector3::new(rng.range(-0.15, 0.15), rng.range(-0.15, 0.15), rng.range(-0.15, 0.15));
         let nominal = planner.nominal(start.clone(), goal.clone(), &[]).unwrap();
         let times: Vec<f64> = (0..n).map(|k| k as f64 * 0.1).collect();
-        let scene = Scene {
-            human: Arc::new(shifted_person(&times, n as f64 * 0.1, offset)),
-            target_object: Vector3::new(0.5, 0.2, 0.08),
-            candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
-            nominal: nominal.trajectory,
-            clearance: None,
-        };
+        let scene = reaching_scene(shifted_person(&times, n as f64 * 0.1, offset), nominal.trajectory);
         problems.push(Problem { start, goal, scene, offset });
     }
     problems

@@ -4,8 +4,8 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{Q_FAR, Q_START, paper_limits, reaching_person};
-use comoto_core::{Obstacle, Planner, PlannerSettings, Robot, ScoSettings, Scene, Shape, Weights};
+use common::{Q_FAR, Q_START, paper_limits, reaching_person, reaching_person_at, reaching_scene};
+use comoto_core::{Obstacle, Planner, PlannerSettings, Robot, ScoSettings, Shape, Weights};
 use nalgebra::{Isometry3, Vector3};
 
 fn planner() -> Planner {
@@ -18,13 +18,7 @@ fn comoto_reaches_the_goal_within_limits_and_keeps_away_from_the_person() {
     let planner = planner();
     let nominal = planner.nominal(Q_START.to_vec(), Q_FAR.to_vec(), &[]).unwrap();
     assert!(nominal.status.is_success(), "{:?}", nominal.status);
-    let scene = Scene {
-        human: Arc::new(reaching_person(20)),
-        target_object: Vector3::new(0.5, 0.2, 0.08),
-        candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
-        nominal: nominal.trajectory.clone(),
-        clearance: None,
-    };
+    let scene = reaching_scene(reaching_person(20), nominal.trajectory.clone());
     let result = planner.plan(Q_START.to_vec(), Q_FAR.to_vec(), &scene, &Weights::default(), &[]).unwrap();
     assert!(result.status.is_success(), "{:?}", result.status);
     let last = &result.trajectory[19 * 7..];
@@ -76,13 +70,7 @@ fn a_long_plan_through_a_coarse_one_ends_at_the_optimum_within_the_limits() {
     let (start, goal) = (vec![0.0, 0.3, 0.0, -1.2, 0.0, 1.0, 0.0], vec![0.8, 0.6, 0.3, -0.8, 0.4, 1.2, 0.5]);
     let nominal = planner.nominal(start.clone(), goal.clone(), &[]).unwrap();
     let times: Vec<f64> = (0..n).map(|t| t as f64 * dt).collect();
-    let scene = Scene {
-        human: Arc::new(common::reaching_person_at(&times, 2.0)),
-        target_object: Vector3::new(0.5, 0.2, 0.08),
-        candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
-        nominal: nominal.trajectory.clone(),
-        clearance: None,
-    };
+    let scene = reaching_scene(reaching_person_at(&times, 2.0), nominal.trajectory.clone());
     let result = planner.plan(start.clone(), goal.clone(), &scene, &Weights::default(), &[]).unwrap();
     assert!(result.status.is_success(), "{:?}", result.status);
     assert_eq!(&result.trajectory[(n - 1) * 7..], &goal[..]);

@@ -244,8 +244,7 @@ fn shortest_duration(problem: &Problem, qp_max_iter: u32, out_of_time: impl Fn()
 fn limits_infeasible(problem: &Problem, qp_max_iter: u32, out_of_time: impl Fn() -> bool) -> ScoStatus {
     let duration = (problem.n_timesteps() - 1) as f64 * problem.dt_s();
     let reached = format!("no motion within the limits reaches the goal in {duration:.3} s");
-    let out_of_time = &out_of_time;
-    ScoStatus::LimitsInfeasible(match shortest_duration(problem, qp_max_iter, out_of_time) {
+    ScoStatus::LimitsInfeasible(match shortest_duration(problem, qp_max_iter, &out_of_time) {
         Some((shortest, true)) => format!("{reached}; the shortest takes {shortest:.3} s"),
         Some((feasible, false)) => format!("{reached}; one takes {feasible:.3} s (the time limit stopped the search for the shortest)"),
         None if out_of_time() => format!("{reached}; the time limit stopped the search for a duration that does"),
@@ -371,9 +370,11 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                 // objective dwarfs the penalty's share (CoMOTO's is about 1e4), they would end a
                 // round whose step the model says takes most of the violation away, and the
                 // penalty would rise tenfold before that step is tried.
-                let model_violation = model.hinges[constraint_hinges..].iter().map(|h| h.argument(&step).max(0.0)).sum::<f64>()
-                    + model.norms[constraint_norms..].iter().map(|s| s.argument(&step).norm()).sum::<f64>();
-                let fixes = violation >= settings.constraint_tolerance && model_violation < 0.5 * violation;
+                let fixes = violation >= settings.constraint_tolerance && {
+                    let hinges = model.hinges[constraint_hinges..].iter().map(|h| h.argument(&step).max(0.0)).sum::<f64>();
+                    let norms = model.norms[constraint_norms..].iter().map(|s| s.argument(&step).norm()).sum::<f64>();
+                    hinges + norms < 0.5 * violation
+                };
                 if !fixes && (model_improve < settings.min_approx_improve || model_improve / merit.abs().max(1e-300) < settings.min_approx_improve_frac) {
                     converged = true;
                     break;

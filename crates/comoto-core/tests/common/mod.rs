@@ -60,6 +60,19 @@ pub fn reaching_person(n_timesteps: usize) -> comoto_core::HumanPrediction {
     reaching_person_at(&times, n_timesteps as f64 * 0.1)
 }
 
+/// The scene of the paper's setup for `human` and the `nominal` waypoints: the person looks at
+/// the target object beside the robot, and an observer weighs the far goal.
+pub fn reaching_scene(human: comoto_core::HumanPrediction, nominal: Vec<f64>) -> comoto_core::Scene {
+    use nalgebra::Vector3;
+    comoto_core::Scene {
+        human: std::sync::Arc::new(human),
+        target_object: Vector3::new(0.5, 0.2, 0.08),
+        candidate_goals: vec![Vector3::new(0.478, 0.0, 0.070)],
+        nominal,
+        clearance: None,
+    }
+}
+
 /// [`reaching_person`] at `times` (s from the start of the reach), its variances growing by
 /// their value at the start over `growth_s`.
 pub fn reaching_person_at(times: &[f64], growth_s: f64) -> comoto_core::HumanPrediction {
