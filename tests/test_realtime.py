@@ -127,6 +127,25 @@ def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the
     assert run.commands[-1].goal_time >= 1.9 + held - 1e-9
 
 
+def test_a_person_walking_into_the_path_is_kept_off_although_the_predictor_says_they_stay(robot, predictor):
+    # The palm walks at 0.6 m/s for 1 s to where the nominal's tool is at 0.8 s, and stays; the
+    # predictor holds them where last seen. Guarded by the predicted person alone, the arm's own
+    # motion took it under the floor for 0.19 s (5.1 cm into it).
+    loop = loop_for(robot, predictor)
+    nominal = loop.planner.nominal(START, Q_FAR).trajectory
+    meet = robot.fk(nominal(0.8), "tool0")[:3, 3]
+    start = meet + np.array([0.0, 0.6, 0.0])
+    s = np.clip(np.arange(-100, 500) / 100 + 0.2, 0, 1)[:, None]
+    times, frames = frames_of(start + (meet - start) * s)
+    person = np.array([comoto.human.Skeleton().extend_means(f.reshape(1, 4, 3))[0] for f in frames[100:]])
+    run = run_closed_loop(loop, START, times, frames, person=person, duration=4.0, execution="kinematic")
+    q = run.trajectory()(np.arange(len(person)) / 100)
+    separations = metrics.trajectory_metrics(robot, robot.cost_points(), q, person, np.zeros(3))[1]
+    assert metrics.protective_breaks(robot, robot.cost_points(), q, person, separations) == (0.0, 0.0)
+    assert separations.min() > metrics.PROTECTIVE_DISTANCE_M
+    assert any(c.held for c in run.commands)
+
+
 def test_a_person_who_stays_in_the_path_is_gone_around_after_a_wait(robot, predictor, monkeypatch):
     nominal = comoto.Planner(robot).nominal(START, Q_FAR).trajectory
     in_path = robot.fk(nominal(1.2), "tool0")[:3, 3]

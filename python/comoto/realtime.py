@@ -19,7 +19,7 @@ import numpy as np
 from . import metrics
 from ._validation import as_float_array
 from .errors import InputError
-from .human import RATE_HZ, Skeleton
+from .human import RATE_HZ, ConstantVelocity, Skeleton
 from .planner import Planner
 from .prediction import HumanPrediction
 from .trajectory import Trajectory
@@ -33,6 +33,10 @@ HOLD_DECELERATION = 10.0
 #: How long a stop can take at that deceleration from the iiwa's top speed (s), which the
 #: prediction covers beyond the next two periods.
 STOP_HORIZON = 0.5
+#: The protective check also keeps the arm's own motion from the person moving on at the
+#: velocity of their last this many seconds, through the arm's reaction and stopping time: the
+#: approach that speed and separation monitoring (ISO/TS 15066) allows for, at the measured speed.
+APPROACH_LAG = 0.1
 #: How much longer than the shortest motion within the limits a held arm takes to the goal.
 ARRIVAL_SLACK = 1.25
 #: After a hold of this many seconds, plans keep :data:`GO_AROUND` protective distances from the
@@ -62,7 +66,8 @@ class Command:
     """Wall-clock seconds of the whole step: prediction, optimization and checks."""
     min_separation: float
     """Predicted minimum separation (m, the separation metric's sphere model) along the command
-    until the loop can next stop the arm, and while it brakes."""
+    until the loop can next stop the arm, and while it brakes, from the predicted person or the
+    person moving on at their latest velocity, whichever is nearer."""
     goal_time: float
     """When the goal will be reached (s, absolute); it moves later while the arm is held."""
     fallback: Trajectory
@@ -98,8 +103,9 @@ class RecedingHorizon:
         Most waypoints per plan; the planner's ``timesteps`` by default.
     protective_distance : float
         Separation (m, the separation metric's sphere model) that the arm's own motion never
-        brings the predicted person under. A command that would, if followed until the loop can
-        next stop the arm and braked from there, is replaced by braking now.
+        brings the person under, predicted or moving on at their latest velocity
+        (:data:`APPROACH_LAG`). A command that would, if followed until the loop can next stop
+        the arm and braked from there, is replaced by braking now.
     tracker_origin : (3,) array
         Where the predictor's frame (the frame its training motions were recorded in) has its
         origin, in the robot's base frame. Frames given to :meth:`observe` are in the base frame.
@@ -142,6 +148,7 @@ class RecedingHorizon:
         self.skeleton = Skeleton(offsets=(skeleton or Skeleton()).offsets, world_offset=tuple(self.tracker_origin))
         # A copy that predicts in the base frame, so that the caller's predictor is left as it was.
         self._predictor = copy.copy(predictor).set_params(skeleton=self.skeleton)
+        self._approach = ConstantVelocity(lag_s=APPROACH_LAG)
         self._points = self.robot.cost_points()
         self._observe_lock, self._step_lock = threading.Lock(), threading.Lock()
         self._frame_times, self._frames = [], []
@@ -173,17 +180,14 @@ class RecedingHorizon:
         return resampled - np.tile(self.tracker_origin, 4), grid[-1]
 
     def _forecast(self, t, seconds):
-        """The person predicted at 100 Hz for ``seconds`` from the frames seen up to ``t`` (base
-        frame): a function of absolute times giving a :class:`HumanPrediction` at them."""
+        """The person for ``seconds`` from the frames seen up to ``t`` (base frame), predicted and
+        moving on at their latest velocity: a :class:`_Forecast`."""
         frames, last = self._observed(t)
-        samples = int(np.ceil((t + seconds - last) * RATE_HZ)) + 1
-        predicted = self._predictor.predict(frames, horizon=samples, dt=1.0 / RATE_HZ)
-
-        def at(times):
-            index = np.clip(np.round((times - last) * RATE_HZ).astype(int), 0, samples - 1)
-            return HumanPrediction(times - times[0], predicted.means[index], predicted.covariances[index])
-
-        return at
+        steps = np.arange(int(np.ceil((t + seconds - last) * RATE_HZ)) + 1)
+        predicted = self._predictor.predict(frames, horizon=len(steps), dt=1.0 / RATE_HZ)
+        seen_lag = len(frames) > round(APPROACH_LAG * RATE_HZ)
+        moving_on = self.skeleton.extend_means(self._approach.extrapolate(frames, steps)) if seen_lag else None
+        return _Forecast(last, predicted, moving_on)
 
     # -- the robot ----------------------------------------------------------------------------
 
@@ -331,18 +335,46 @@ class RecedingHorizon:
 
     def _protective_check(self, forecast, t, fallback):
         """The predicted minimum separation along ``fallback`` (a motion that comes to rest) from
-        ``t``, and whether the arm's own motion brings it under the protective distance: whether
-        somewhere it is under it, and under what the arm held where it is would keep."""
+        ``t``, and whether the arm's own motion brings the person, predicted or moving on, under
+        the protective distance: whether somewhere it is under it, and under what the arm held
+        where it is would keep."""
         times = np.arange(t, max(fallback.times[-1], t) + CHECK_STEP, CHECK_STEP)
         path = fallback(times)
-        person = forecast(times).means
-        moving = metrics.separation(person, metrics.body_points(self.robot, self._points, path)[0])
-        below = moving < self.protective_distance
-        if not below.any():
-            return float(moving.min()), False
-        here = np.repeat(metrics.body_points(self.robot, self._points, path[:1])[0], len(times), axis=0)
-        still = metrics.separation(person, here)
-        return float(moving.min()), bool(np.any(below & (moving < still - 1e-6)))
+        points = metrics.body_points(self.robot, self._points, path)[0]
+        here, least, own_fault = None, np.inf, False
+        for person in forecast.guarded(times):
+            moving = metrics.separation(person, points)
+            least = min(least, float(moving.min()))
+            below = moving < self.protective_distance
+            if below.any() and not own_fault:
+                if here is None:
+                    here = np.repeat(points[:1], len(times), axis=0)
+                own_fault = bool(np.any(below & (moving < metrics.separation(person, here) - 1e-6)))
+        return least, own_fault
+
+
+@dataclass(frozen=True)
+class _Forecast:
+    """The person at 100 Hz from the last frame seen (``last``, s): predicted, and moving on at
+    their latest velocity (its means; ``None`` until :data:`APPROACH_LAG` has been seen)."""
+
+    last: float
+    predicted: HumanPrediction
+    moving_on: np.ndarray | None
+
+    def _index(self, times):
+        return np.clip(np.round((times - self.last) * RATE_HZ).astype(int), 0, len(self.predicted.means) - 1)
+
+    def __call__(self, times):
+        """The prediction at absolute ``times``: a :class:`HumanPrediction`."""
+        index = self._index(times)
+        return HumanPrediction(times - times[0], self.predicted.means[index], self.predicted.covariances[index])
+
+    def guarded(self, times):
+        """Where the protective check keeps the arm's own motion from at ``times``: the predicted
+        skeletons, and the person moving on."""
+        index = self._index(times)
+        return [self.predicted.means[index]] + ([] if self.moving_on is None else [self.moving_on[index]])
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,11 @@ class _Extrapolation(BaseEstimator):
     def _check_rule(self):
         """Raise :class:`InputError` if the rule's own parameters are invalid."""
 
+    def extrapolate(self, frames, steps):
+        """The arm ``(len(steps), 4, 3)`` the rule puts ``steps`` frames after the last of
+        ``frames`` (100 Hz, as many as :meth:`predict` needs): its means, which need no fit."""
+        return frames[-1].reshape(1, 4, 3) + self._displacements(frames, int(np.max(steps)) + 1)[steps]
+
     def fit(self, motions, y=None):
         """Measure the rule's error for every arm joint over each horizon on ``motions``."""
         if self.covariance not in ("residual", "current"):
@@ -66,7 +71,7 @@ class _Extrapolation(BaseEstimator):
         steps = np.round(np.arange(horizon) * dt * RATE_HZ).astype(int)
         covariance_steps = np.full(horizon, int(round(0.1 * RATE_HZ))) if self.covariance == "current" else steps
         index = np.minimum(covariance_steps, len(self.covariances_) - 1)
-        arm = frames[-1].reshape(1, 4, 3) + self._displacements(frames, steps.max() + 1)[steps]
+        arm = self.extrapolate(frames, steps)
         skeleton = self.skeleton or Skeleton()
         return HumanPrediction(np.arange(horizon) * dt, skeleton.extend_means(arm), skeleton.extend_covariances(self.covariances_[index]))
 
