@@ -25,8 +25,11 @@
 //! (`cargo bench --bench suite`, two runs beside the build before) the T = 20 median went from 4.1
 //! to 1.2-1.6 ms and the p95 from 8.4-8.9 to 5.7-6.3 ms; the ticks after a tick from 0.96 to
 //! 0.48-0.51 ms; T = 100 the same (30-41 against 38-39 ms). Guessing the hinges too took the
-//! obstacle problems of `benches/suite.py` from a median of 7.3-7.6 to 5.8-5.9 ms. Clarabel solves
-//! the rest: a guess that fails, a model with norms.
+//! obstacle problems of `benches/suite.py` from a median of 7.3-7.6 to 5.8-5.9 ms, and taking
+//! those their weights cannot hold at their kinks on their slopes (a low penalty's constraint
+//! terms) its T = 20 p95 from 17.3-19.1 to 13.1-14.0 ms: of the obstacle problems' 390
+//! subproblems, 108 reach Clarabel against 175. Clarabel solves the rest: a guess that fails, a
+//! model with norms.
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
@@ -131,6 +134,14 @@ const ACTIVE: f64 = 1e-6;
 
 /// A row of a guess, `a . delta <= b` (a limit row, or a hinge's argument at most zero): `a` over
 /// the free steps, sparse, and `P^-1 a`.
+/// How a guess takes a hinge: flat, at its kink, or on its slope.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Shape {
+    Flat,
+    Kink,
+    Sloped,
+}
+
 struct Guessed {
     row: usize,
     form: Vec<(usize, f64)>,
@@ -406,12 +417,13 @@ impl Qp {
     /// and the hinges that `x` breaks at their kinks, the others flat. Then, at most [`GUESSES`]
     /// times: the rows the last guess's step broke are added and those it held with a negative
     /// multiplier released; a flat hinge the step breaks is put at its kink, and one held there
-    /// with a negative multiplier is flat again; one held with a multiplier above its weight,
-    /// which is sloped at the solution, leaves the subproblem to Clarabel. A guess is right when
-    /// its step, the minimizer of the objective with the guessed rows at their bounds, keeps every
-    /// other limit and flat hinge and holds each guessed row by a multiplier within its bounds:
-    /// the subproblem's KKT conditions, which make that step its solution, since the subproblem
-    /// is convex. Each guess is a few triangular solves with one factorization of `P`, in place
+    /// with a negative multiplier is flat again; one held with a multiplier above its weight is
+    /// taken on its slope (its weight times its row in the gradient), and put back at its kink if
+    /// the step takes it below. A guess is right when its step, the minimizer of the objective
+    /// with the sloped hinges' gradients and the guessed rows at their bounds, keeps every other
+    /// limit, flat hinge and sloped one and holds each guessed row by a multiplier within its
+    /// bounds: the subproblem's KKT conditions, which make that step its solution, since the
+    /// subproblem is convex. Each guess is a few triangular solves with one factorization of `P`, in place
     /// of Clarabel's interior-point iterations. A model with norms is left to Clarabel: a norm's
     /// subgradients at its kink are no row.
     fn guessed_step(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
@@ -426,26 +438,31 @@ impl Qp {
         }
         let newton = self.newton.as_mut()?;
         newton.factor(&self.p.values)?;
-        let mut unconstrained: Vec<f64> = self.q[..n_free].iter().map(|g| -g).collect();
-        newton.solve(&mut unconstrained);
+        let mut newton_step: Vec<f64> = self.q[..n_free].iter().map(|g| -g).collect();
+        newton.solve(&mut newton_step);
         let mut is_active = vec![false; self.limits.len()];
         let mut active: Vec<Guessed> = Vec::new();
         for &r in &self.seed {
             is_active[r] = true;
             active.push(Guessed::new(&self.limits[r].form, self.limits[r].slack(x), r, newton, dof, n));
         }
-        // A hinge is guessed flat, or at its kink (`a . delta = -c`, a row whose multiplier is
-        // between 0 and the hinge's weight, its subgradients); one sloped at the solution, whose
-        // weight cannot hold it at its kink, is left to Clarabel.
-        let mut at_kink: Vec<bool> = model.hinges.iter().map(|h| h.constant >= 0.0).collect();
+        // A hinge is guessed flat, at its kink (`a . delta = -c`, a row whose multiplier is
+        // between 0 and the hinge's weight, its subgradients), or sloped (its weight times `a` in
+        // the gradient, its argument positive).
+        let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant >= 0.0 { Shape::Kink } else { Shape::Flat }).collect();
         let mut hinge_rows: Vec<Option<Guessed>> = model.hinges.iter().map(|_| None).collect();
         let mut step = vec![0.0; n * dof];
         for _ in 0..GUESSES {
-            let kinked: Vec<usize> = (0..at_kink.len()).filter(|&h| at_kink[h]).collect();
-            for &h in &kinked {
+            for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s != Shape::Flat) {
                 let hinge = &model.hinges[h];
                 hinge_rows[h].get_or_insert_with(|| Guessed::new(&hinge.entries, -hinge.constant, h, newton, dof, n));
             }
+            let mut unconstrained = newton_step.clone();
+            for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s == Shape::Sloped) {
+                let (weight, solved) = (model.hinges[h].weight, &hinge_rows[h].as_ref().expect("built above").solved);
+                unconstrained.iter_mut().zip(solved).for_each(|(u, s)| *u -= weight * s);
+            }
+            let kinked: Vec<usize> = (0..shape.len()).filter(|&h| shape[h] == Shape::Kink).collect();
             let rows: Vec<&Guessed> = active.iter().chain(kinked.iter().filter_map(|&h| hinge_rows[h].as_ref())).collect();
             let k = rows.len();
             let schur = DMatrix::from_fn(k, k, |i, j| rows[i].dot(&rows[j].solved));
@@ -475,18 +492,18 @@ impl Qp {
             }
             let (limit_multipliers, hinge_multipliers) = multipliers.as_slice().split_at(active.len());
             let mut moved = false;
+            // A flat hinge the step breaks, or a sloped one it takes below its kink, is put there.
             for (h, hinge) in model.hinges.iter().enumerate() {
-                if !at_kink[h] && hinge.argument(&step) > 0.0 {
-                    at_kink[h] = true;
+                let argument = hinge.argument(&step);
+                if (shape[h] == Shape::Flat && argument > 0.0) || (shape[h] == Shape::Sloped && argument < 0.0) {
+                    shape[h] = Shape::Kink;
                     moved = true;
                 }
             }
+            // One its kink cannot hold within its subgradients is sloped, or flat.
             for (&h, &mu) in kinked.iter().zip(hinge_multipliers) {
-                if mu > model.hinges[h].weight {
-                    return None;
-                }
-                if mu < 0.0 {
-                    at_kink[h] = false;
+                if mu > model.hinges[h].weight || mu < 0.0 {
+                    shape[h] = if mu > 0.0 { Shape::Sloped } else { Shape::Flat };
                     moved = true;
                 }
             }
@@ -831,7 +848,7 @@ mod tests {
     }
 
     /// Hinges that a subproblem's step reaches are held at their kinks by a guess, as Clarabel
-    /// holds them, while their weights can; one whose weight cannot is left to Clarabel.
+    /// holds them, while their weights can; those whose weights cannot are taken on their slopes.
     #[test]
     fn a_guess_holds_hinges_at_their_kinks() {
         let robot = Arc::new(Robot::iiwa14());
@@ -871,9 +888,18 @@ mod tests {
             let argument = h.argument(&guessed);
             assert!(argument.abs() < 1e-9, "a hinge's argument is {argument}, not at its kink");
         }
+        // Too weak to hold them, the hinges are pulled past their kinks, onto their slopes.
         let weak = with_hinges(0.1);
         qp.assemble_objective(&weak, trust);
-        assert!(qp.guessed_step(&weak, &x).is_none(), "a weak hinge is pulled past its kink");
+        let guessed = qp.guessed_step(&weak, &x).expect("the weak hinges are taken on their slopes");
+        let solved = qp.solve_guarded(&weak, &x).expect("Clarabel solves the subproblem");
+        let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(gap < 1e-6, "the steps differ by {gap}");
+        for h in &weak.hinges[..2] {
+            let argument = h.argument(&guessed);
+            assert!(argument > 1e-3, "a weak hinge's argument is {argument}, not past its kink");
+        }
+        assert!(weak.hinges[2].argument(&guessed) < 0.0, "the far hinge stays flat");
     }
 
     /// A deadline stops Clarabel inside a subproblem, and a subproblem without one is solved by
