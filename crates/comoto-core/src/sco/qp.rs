@@ -875,26 +875,27 @@ mod tests {
             model.add_hinge(Hinge { weight, constant: -1.0, entries: vec![(8 * dof + 3, 1.0)] });
             model
         };
-        let model = with_hinges(10.0);
         let mut qp = Qp::new(&problem, 100);
         qp.guard_all();
         (qp.settings.tol_gap_abs, qp.settings.tol_gap_rel, qp.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
-        qp.assemble_objective(&model, trust);
-        let guessed = qp.guessed_step(&model, &x).expect("the hinges are held at their kinks");
-        let solved = qp.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
-        let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(gap < 1e-6, "the steps differ by {gap}");
+        // The guess's step for `model`, checked against Clarabel's.
+        let mut guessed_step = |model: &ConvexModel| {
+            qp.assemble_objective(model, trust);
+            let guessed = qp.guessed_step(model, &x).expect("a guess solves the subproblem");
+            let solved = qp.solve_guarded(model, &x).expect("Clarabel solves the subproblem");
+            let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(gap < 1e-6, "the steps differ by {gap}");
+            guessed
+        };
+        let model = with_hinges(10.0);
+        let guessed = guessed_step(&model);
         for h in &model.hinges[..2] {
             let argument = h.argument(&guessed);
             assert!(argument.abs() < 1e-9, "a hinge's argument is {argument}, not at its kink");
         }
         // Too weak to hold them, the hinges are pulled past their kinks, onto their slopes.
         let weak = with_hinges(0.1);
-        qp.assemble_objective(&weak, trust);
-        let guessed = qp.guessed_step(&weak, &x).expect("the weak hinges are taken on their slopes");
-        let solved = qp.solve_guarded(&weak, &x).expect("Clarabel solves the subproblem");
-        let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(gap < 1e-6, "the steps differ by {gap}");
+        let guessed = guessed_step(&weak);
         for h in &weak.hinges[..2] {
             let argument = h.argument(&guessed);
             assert!(argument > 1e-3, "a weak hinge's argument is {argument}, not past its kink");
