@@ -130,7 +130,7 @@ def test_a_person_stepping_into_the_path_makes_the_loop_hold_and_never_break_the
 def test_a_person_walking_into_the_path_is_kept_off_although_the_predictor_says_they_stay(robot, predictor):
     # The palm walks at 0.6 m/s for 1 s to where the nominal's tool is at 0.8 s, and stays; the
     # predictor holds them where last seen. Guarded by the predicted person alone, the arm's own
-    # motion took it under the floor for 0.19 s (5.1 cm into it).
+    # motion took it under the floor for 0.19 s (to a separation of -3.6 cm).
     loop = loop_for(robot, predictor)
     nominal = loop.planner.nominal(START, Q_FAR).trajectory
     meet = robot.fk(nominal(0.8), "tool0")[:3, 3]

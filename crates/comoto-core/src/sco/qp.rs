@@ -27,7 +27,7 @@
 //! 0.48-0.51 ms; T = 100 the same (30-41 against 38-39 ms). Guessing the hinges too took the
 //! obstacle problems of `benches/suite.py` from a median of 7.3-7.6 to 5.8-5.9 ms, and taking
 //! those their weights cannot hold at their kinks on their slopes (a low penalty's constraint
-//! terms) its T = 20 p95 from 17.3-19.1 to 13.1-14.0 ms: of the obstacle problems' 390
+//! terms) its T = 20 p95 from 16.3-19.1 to 12.7-14.0 ms: of the obstacle problems' 390
 //! subproblems, 108 reach Clarabel against 175. Clarabel solves the rest: a guess that fails, a
 //! model with norms.
 //!
@@ -132,8 +132,6 @@ const HELD: f64 = 1e-9;
 /// A limit row this near its bound (rad, or rad/s) at Clarabel's solution counts as active there.
 const ACTIVE: f64 = 1e-6;
 
-/// A row of a guess, `a . delta <= b` (a limit row, or a hinge's argument at most zero): `a` over
-/// the free steps, sparse, and `P^-1 a`.
 /// How a guess takes a hinge: flat, at its kink, or on its slope.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Shape {
@@ -142,6 +140,8 @@ enum Shape {
     Sloped,
 }
 
+/// A row of a guess, `a . delta <= b` (a limit row, or a hinge's argument at most zero): `a` over
+/// the free steps, sparse, and `P^-1 a`.
 struct Guessed {
     row: usize,
     form: Vec<(usize, f64)>,
@@ -423,9 +423,9 @@ impl Qp {
     /// with the sloped hinges' gradients and the guessed rows at their bounds, keeps every other
     /// limit, flat hinge and sloped one and holds each guessed row by a multiplier within its
     /// bounds: the subproblem's KKT conditions, which make that step its solution, since the
-    /// subproblem is convex. Each guess is a few triangular solves with one factorization of `P`, in place
-    /// of Clarabel's interior-point iterations. A model with norms is left to Clarabel: a norm's
-    /// subgradients at its kink are no row.
+    /// subproblem is convex. Each guess is a few triangular solves with one factorization of `P`,
+    /// in place of Clarabel's interior-point iterations. A model with norms is left to Clarabel: a
+    /// norm's subgradients at its kink are no row.
     fn guessed_step(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
         if !model.norms.is_empty() || self.seed.len() > MAX_GUESSED {
             return None;
