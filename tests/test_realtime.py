@@ -1,6 +1,7 @@
 """Receding-horizon CoMOTO: what it plans against a person who stays away, steps in, or is
 tracked from another thread, and what it refuses."""
 
+import gc
 import threading
 
 import numpy as np
@@ -42,6 +43,23 @@ def loop_for(robot, predictor, settings={}, **kwargs):
 def frames_of(palms, t0=-1.0, hz=100.0, shoulder=(1.2, 0.9, 0.6)):
     """Times and frames of an arm whose palm goes through ``palms`` (one per frame from ``t0``)."""
     return t0 + np.arange(len(palms)) / hz, np.array([arm_at(p, shoulder) for p in palms])
+
+
+def test_the_loop_steps_with_the_start_up_heap_kept_from_the_garbage_collector(robot, predictor):
+    # A full collection of a loaded process's heap takes longer than a period.
+    times, frames = frames_of([(100.0, 100.0, 0.5)] * 150, shoulder=(100.3, 100.3, 0.8))
+    loop, frozen = loop_for(robot, predictor), []
+    step = loop.step
+
+    def recorded(*args):
+        frozen.append(gc.get_freeze_count())
+        return step(*args)
+
+    loop.step = recorded
+    before = gc.get_freeze_count()
+    run_closed_loop(loop, START, times, frames, duration=0.2, execution="kinematic")
+    assert len(frozen) == 4 and min(frozen) > before
+    assert gc.get_freeze_count() == before
 
 
 def test_a_person_far_away_gives_the_one_shot_plan(robot, predictor):

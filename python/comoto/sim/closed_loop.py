@@ -2,6 +2,8 @@
 every period, and each command takes effect when its step is done (the solve's latency, measured),
 executed in MuJoCo or kinematically."""
 
+import contextlib
+import gc
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,20 +71,21 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
     simulation = Simulation(robot, q0, person, person_hz, t0) if execution == "mujoco" else None
     segments, commands, misses = [], [], 0  # segments: (until when, the command active until then)
     seen, t = 0, t0
-    while t < end - 1e-9:
-        while seen < len(frames) and frame_times[seen] <= t + 1e-9:
-            loop.observe(frame_times[seen], frames[seen])
-            seen += 1
-        q, qd, _ = active.state(t)
-        command = loop.step(t, q, qd)
-        misses += command.step_time > period
-        switch = min(t + command.step_time, end)
-        if simulation is not None:
-            simulation.run(active, switch)
-        segments.append((switch, active))
-        commands.append(command)
-        active = command.trajectory
-        t += period * max(1, int(np.ceil(command.step_time / period - 1e-9)))
+    with _frozen_heap():
+        while t < end - 1e-9:
+            while seen < len(frames) and frame_times[seen] <= t + 1e-9:
+                loop.observe(frame_times[seen], frames[seen])
+                seen += 1
+            q, qd, _ = active.state(t)
+            command = loop.step(t, q, qd)
+            misses += command.step_time > period
+            switch = min(t + command.step_time, end)
+            if simulation is not None:
+                simulation.run(active, switch)
+            segments.append((switch, active))
+            commands.append(command)
+            active = command.trajectory
+            t += period * max(1, int(np.ceil(command.step_time / period - 1e-9)))
     segments.append((end, active))
     sampled = t0 + np.arange(int(round(duration * person_hz)) + 1) / person_hz
     commanded = _commanded(segments, sampled, t0, end)
@@ -93,6 +96,18 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
     else:
         run, times, positions, velocities = None, sampled, commanded, _commanded(segments, sampled, t0, end, derivative=1)
     return ClosedLoopRun(times, positions, velocities, tuple(commands), np.array([until for until, _ in segments[:-1]]), int(misses), run, tuple(robot.joint_names), commanded)
+
+
+@contextlib.contextmanager
+def _frozen_heap():
+    """Python's cyclic garbage collector kept off what the process built before the loop. A full
+    collection scans every object it tracks: 37 ms with an evaluation's models and data loaded,
+    most of a step's period. A robot process freezes its start-up heap the same way."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def _commanded(segments, times, t0, end, derivative=0):
