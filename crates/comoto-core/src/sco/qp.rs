@@ -223,6 +223,8 @@ struct Built {
     cones: Vec<SupportedConeT<f64>>,
     max_iter: u32,
     solver: DefaultSolver<f64>,
+    /// The sides of the position limits that were rows.
+    guarded: Vec<bool>,
 }
 
 thread_local! {
@@ -302,7 +304,7 @@ pub(crate) struct Qp {
 impl Drop for Qp {
     fn drop(&mut self) {
         if let (Some(patterns), Some(solver)) = (self.patterns.take(), self.solver.take()) {
-            let built = Built { patterns, cones: std::mem::take(&mut self.cones), max_iter: self.settings.max_iter, solver };
+            let built = Built { patterns, cones: std::mem::take(&mut self.cones), max_iter: self.settings.max_iter, solver, guarded: std::mem::take(&mut self.guarded) };
             SPARE.with(|spare| *spare.borrow_mut() = Some(built));
         }
         if let Some(newton) = self.newton.take() {
@@ -545,16 +547,30 @@ impl Qp {
         if structure_changed {
             self.solver = None;
             let max_iter = self.settings.max_iter;
-            let spare = SPARE.with(|spare| spare.borrow_mut().take()).filter(|b| {
-                b.max_iter == max_iter && b.cones == self.cones && b.patterns.0.matches(n_vars, &self.p.rows, &self.p.cols)
-                    && b.patterns.1.matches(m, &self.a.rows, &self.a.cols)
-            });
+            let spare = SPARE.with(|spare| spare.borrow_mut().take())
+                .filter(|b| b.max_iter == max_iter && b.patterns.0.matches(n_vars, &self.p.rows, &self.p.cols));
+            // A spare built with more sides guarded fits once they are guarded here too: a few
+            // rows more cost less than building a solver (`cargo bench --bench suite`, two runs
+            // beside the build before: T = 20 p95 5.7-5.8 -> 5.6 ms, max 11.4 -> 9.3 ms;
+            // `benches/suite.py`'s problems with no obstacle, p95 8.4-10.9 -> 7.8 ms).
+            let wider = |b: &&Built| {
+                b.guarded.len() == self.guarded.len() && b.guarded != self.guarded && self.guarded.iter().zip(&b.guarded).all(|(&here, &there)| there || !here)
+            };
+            if let Some(b) = spare.as_ref().filter(wider) {
+                let before = std::mem::replace(&mut self.guarded, b.guarded.clone());
+                self.assemble_rows(model, x);
+                if !self.rows_fit(b) {
+                    self.guarded = before;
+                    self.assemble_rows(model, x);
+                }
+            }
+            let spare = spare.filter(|b| self.rows_fit(b));
             if let Some(built) = spare {
                 self.patterns = Some(built.patterns);
                 self.solver = Some(built.solver);
             } else {
                 let p = Pattern::new(n_vars, n_vars, &self.p.rows, &self.p.cols);
-                let a = Pattern::new(m, n_vars, &self.a.rows, &self.a.cols);
+                let a = Pattern::new(self.b.len(), n_vars, &self.a.rows, &self.a.cols);
                 self.patterns = Some((p, a));
             }
         }
@@ -583,6 +599,11 @@ impl Qp {
             }
             status => Err(status),
         }
+    }
+
+    /// Whether the rows assembled are those `built` was built for.
+    fn rows_fit(&self, built: &Built) -> bool {
+        built.cones == self.cones && built.patterns.1.matches(self.b.len(), &self.a.rows, &self.a.cols)
     }
 
     /// The objective over the steps and slacks: `P` (upper triangle) and `q`.
@@ -818,17 +839,25 @@ mod tests {
         assert!((step[big] + trust).abs() < 1e-6, "the large gradient's step is {}", step[big]);
     }
 
-    /// A subproblem whose step runs into velocity limits, solved from a guess of its active rows,
-    /// has the solution Clarabel finds with every row in it.
-    #[test]
-    fn a_guessed_step_is_clarabels_solution() {
+    /// The iiwa's limits over 20 waypoints from 0 to 0.5 rad, a model that keeps every free
+    /// waypoint where it is with unit weight, and a trust size.
+    fn subproblem() -> (Problem, ConvexModel, f64) {
         let robot = Arc::new(Robot::iiwa14());
-        let (n, dof, trust) = (20, robot.dof(), 0.3);
+        let (n, dof) = (20, robot.dof());
         let problem = Problem::new(robot.clone(), n, 0.1, vec![0.0; dof], vec![0.5; dof], Limits::of(&robot)).unwrap();
         let mut model = ConvexModel::new(dof, n);
         for t in 1..n - 1 {
             model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
         }
+        (problem, model, 0.3)
+    }
+
+    /// A subproblem whose step runs into velocity limits, solved from a guess of its active rows,
+    /// has the solution Clarabel finds with every row in it.
+    #[test]
+    fn a_guessed_step_is_clarabels_solution() {
+        let (problem, mut model, trust) = subproblem();
+        let dof = problem.robot().dof();
         // Pulls waypoints 3 and 12 by more than the velocity limits allow.
         model.add_linear(1.0, 3, std::iter::repeat_n(1.0, dof));
         model.add_linear(1.0, 12, (0..dof).map(|j| if j % 2 == 0 { -1.0 } else { 1.0 }));
@@ -845,6 +874,37 @@ mod tests {
         let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(gap < 1e-6, "the steps differ by {gap}");
         assert!((model.value_at(&guessed) - model.value_at(&solved)).abs() < 1e-6 * model.value_at(&solved).abs().max(1.0));
+    }
+
+    /// A new subproblem takes the thread's spare solver, built with more sides of the position
+    /// limits guarded, by guarding them too, and finds the step a solver built for it finds.
+    #[test]
+    fn a_spare_solver_with_more_rows_guarded_is_taken() {
+        let (problem, mut model, trust) = subproblem();
+        let (n, dof) = (problem.n_timesteps(), problem.robot().dof());
+        model.add_linear(1.0, 6, std::iter::repeat_n(0.1, dof));
+        let x = problem.straight_line();
+        let step = |guard_all: bool| {
+            let mut qp = Qp::new(&problem, 100);
+            if guard_all {
+                qp.guard_all();
+            }
+            (qp.settings.tol_gap_abs, qp.settings.tol_gap_rel, qp.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
+            qp.assemble_objective(&model, trust);
+            let step = qp.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
+            (step, qp.guarded.iter().filter(|&&g| g).count())
+        };
+        SPARE.with(|spare| spare.borrow_mut().take());
+        let (alone, guarded_alone) = step(false);
+        assert_eq!(guarded_alone, 0, "no knot is near a position limit");
+        // Dropped, the solver that guards every side is the spare of the next subproblem.
+        let (with_all, _) = step(true);
+        let (taken, guarded) = step(false);
+        assert_eq!(guarded, 2 * (n - 2) * dof, "the spare's sides are guarded");
+        for other in [&alone, &with_all] {
+            let gap = taken.iter().zip(other).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(gap < 1e-6, "the steps differ by {gap}");
+        }
     }
 
     /// Hinges that a subproblem's step reaches are held at their kinks by a guess, as Clarabel
