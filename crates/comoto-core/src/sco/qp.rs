@@ -129,8 +129,15 @@ const MAX_GUESSED: usize = 64;
 /// the limit rows' margins.
 const HELD: f64 = 1e-9;
 
-/// A limit row this near its bound (rad, or rad/s) at Clarabel's solution counts as active there.
-const ACTIVE: f64 = 1e-6;
+/// A limit row this near its bound (rad, or rad/s) at Clarabel's solution counts as active there,
+/// and is guessed active in the next subproblem. An interior point stops with its active rows'
+/// slacks at its duality gap over their multipliers, which at the gap tolerance above is up to
+/// about 1e-4. At 1e-6 the next guess missed such rows, and its steps broke more of the others:
+/// 702 of the core suite's 5954 guesses failed on [`MAX_GUESSED`] against 640 of 5930
+/// (`cargo bench --bench suite`, four runs beside 1e-6: T = 20 p95 5.6-5.8 -> 5.2-5.4 ms, max
+/// 9.2-9.3 -> 7.8-8.1 ms; 1e-3 did no better than 1e-6; `benches/suite.py` the same times, the
+/// T = 100 objectives at most 0.18 % above the reference against 0.40 %).
+const ACTIVE: f64 = 1e-4;
 
 /// How a guess takes a hinge: flat, at its kink, or on its slope.
 #[derive(Clone, Copy, PartialEq, Eq)]
