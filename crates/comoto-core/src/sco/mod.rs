@@ -51,8 +51,8 @@ pub struct ScoSettings {
     pub min_approx_improve_frac: f64,
     /// A step is accepted when the true improvement is at least this fraction of the model's.
     pub improve_ratio_threshold: f64,
-    /// Initial penalty coefficient of constraint terms (at least [`MIN_PENALTY_SHARE`] of the
-    /// objective at the start).
+    /// Initial penalty coefficient of constraint terms (at least a hundredth of the objective at
+    /// the start).
     pub initial_merit_error_coeff: f64,
     /// Factor of the penalty coefficient between penalty iterations.
     pub merit_coeff_increase_ratio: f64,
