@@ -139,6 +139,15 @@ const HELD: f64 = 1e-9;
 /// T = 100 objectives at most 0.18 % above the reference against 0.40 %).
 const ACTIVE: f64 = 1e-4;
 
+/// A hinge whose argument is at least this much (m, a distance) below zero at the linearization
+/// point is first guessed at its kink, not flat: one the last step put at its kink comes back
+/// relinearized a little off it. `benches/suite.py`'s T = 20 problems, two runs beside 0: p95
+/// 14.7-14.9 -> 11.2-11.4 ms, max 34.0-34.6 -> 32.5-32.8 ms, T = 100 the same (its times summed
+/// 953-967 against 933-948 ms), the objectives within the same band of the reference. 1 and 3 mm
+/// did as well at T = 20 but took more subproblems at T = 100 (174 and 179 against 169), where
+/// neighbouring waypoints bring many hinges that near.
+const KINK_NEAR: f64 = 5e-4;
+
 /// How a guess takes a hinge: flat, at its kink, or on its slope.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Shape {
@@ -423,7 +432,8 @@ impl Qp {
 
     /// The subproblem's solution from a guess of the limits active at it and of the hinges at
     /// their kinks, if the guess is right. At first the last subproblem's active rows are guessed,
-    /// and the hinges that `x` breaks at their kinks, the others flat. Then, at most [`GUESSES`]
+    /// and the hinges that `x` breaks or nearly breaks ([`KINK_NEAR`]) at their kinks, the others
+    /// flat. Then, at most [`GUESSES`]
     /// times: the rows the last guess's step broke are added and those it held with a negative
     /// multiplier released; a flat hinge the step breaks is put at its kink, and one held there
     /// with a negative multiplier is flat again; one held with a multiplier above its weight is
@@ -458,7 +468,7 @@ impl Qp {
         // A hinge is guessed flat, at its kink (`a . delta = -c`, a row whose multiplier is
         // between 0 and the hinge's weight, its subgradients), or sloped (its weight times `a` in
         // the gradient, its argument positive).
-        let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant >= 0.0 { Shape::Kink } else { Shape::Flat }).collect();
+        let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant >= -KINK_NEAR { Shape::Kink } else { Shape::Flat }).collect();
         let mut hinge_rows: Vec<Option<Guessed>> = model.hinges.iter().map(|_| None).collect();
         let mut step = vec![0.0; n * dof];
         for _ in 0..GUESSES {
@@ -938,8 +948,10 @@ mod tests {
             model.add_linear(1.0, 12, std::iter::repeat_n(1.0, dof));
             model.add_hinge(Hinge { weight, constant: -0.05, entries: vec![(8 * dof, 1.0)] });
             model.add_hinge(Hinge { weight, constant: -0.1, entries: vec![(4 * dof + 1, 1.0), (4 * dof + 2, -1.0)] });
-            // ...and one that stays flat.
+            // ...and two that stay flat: one far from its kink, and one just short of it
+            // (first guessed at it) that the pull on waypoint 8 takes away.
             model.add_hinge(Hinge { weight, constant: -1.0, entries: vec![(8 * dof + 3, 1.0)] });
+            model.add_hinge(Hinge { weight, constant: -0.5 * KINK_NEAR, entries: vec![(8 * dof, -1.0)] });
             model
         };
         let mut qp = Qp::new(&problem, 100);
@@ -960,6 +972,7 @@ mod tests {
             let argument = h.argument(&guessed);
             assert!(argument.abs() < 1e-9, "a hinge's argument is {argument}, not at its kink");
         }
+        assert!(model.hinges[3].argument(&guessed) < -1e-3, "the hinge just short of its kink is left flat");
         // Too weak to hold them, the hinges are pulled past their kinks, onto their slopes.
         let weak = with_hinges(0.1);
         let guessed = guessed_step(&weak);
@@ -967,7 +980,7 @@ mod tests {
             let argument = h.argument(&guessed);
             assert!(argument > 1e-3, "a weak hinge's argument is {argument}, not past its kink");
         }
-        assert!(weak.hinges[2].argument(&guessed) < 0.0, "the far hinge stays flat");
+        assert!(weak.hinges[2..].iter().all(|h| h.argument(&guessed) < 0.0), "the far hinges stay flat");
     }
 
     /// A deadline stops Clarabel inside a subproblem, and a subproblem without one is solved by
