@@ -46,7 +46,7 @@ def frames_of(palms, t0=-1.0, hz=100.0, shoulder=(1.2, 0.9, 0.6)):
 
 
 def test_the_loop_steps_with_the_start_up_heap_kept_from_the_garbage_collector(robot, predictor):
-    # A full collection of a loaded process's heap takes longer than a period.
+    # A full collection of a loaded process's heap takes most of a period.
     times, frames = frames_of([(100.0, 100.0, 0.5)] * 150, shoulder=(100.3, 100.3, 0.8))
     loop, frozen = loop_for(robot, predictor), []
     step = loop.step

@@ -60,7 +60,8 @@ def run_closed_loop(loop, q0, frame_times, frames, person=None, person_hz=100.0,
     The loop steps at ``t0``, ``t0 + period``, ... and is given the commanded state (the active
     command's position and velocity at the step's time), as on a robot whose tracking controller
     follows the commands. A command takes effect its step's ``step_time`` later; a step longer
-    than the period is a deadline miss, and the next step waits for it.
+    than the period is a deadline miss, and the next step waits for it. While the loop runs, what
+    the process built before it is frozen out of the garbage collector (``gc.freeze``).
     """
     if execution not in EXECUTIONS:
         raise InputError(f"execution: expected one of {', '.join(EXECUTIONS)}, got {execution!r}")

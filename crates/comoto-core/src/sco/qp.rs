@@ -134,18 +134,18 @@ const HELD: f64 = 1e-9;
 /// slacks at its duality gap over their multipliers, which at the gap tolerance above is up to
 /// about 1e-4. At 1e-6 the next guess missed such rows, and its steps broke more of the others:
 /// 702 of the core suite's 5954 guesses failed on [`MAX_GUESSED`] against 640 of 5930
-/// (`cargo bench --bench suite`, four runs beside 1e-6: T = 20 p95 5.6-5.8 -> 5.2-5.4 ms, max
-/// 9.2-9.3 -> 7.8-8.1 ms; 1e-3 did no better than 1e-6; `benches/suite.py` the same times, the
-/// T = 100 objectives at most 0.18 % above the reference against 0.40 %).
+/// (`cargo bench --bench suite`, six runs beside four of 1e-6: T = 20 p95 5.5-5.8 -> 5.2-5.4 ms,
+/// max 9.2-9.3 -> 7.7-8.1 ms; 1e-3 did no better than 1e-6; `benches/suite.py` the same times,
+/// the T = 100 objectives at most 0.18 % above the reference against 0.40 %).
 const ACTIVE: f64 = 1e-4;
 
 /// A hinge whose argument is at least this much (m, a distance) below zero at the linearization
 /// point is first guessed at its kink, not flat: one the last step put at its kink comes back
-/// relinearized a little off it. `benches/suite.py`'s T = 20 problems, two runs beside 0: p95
-/// 14.7-14.9 -> 11.2-11.4 ms, max 34.0-34.6 -> 32.5-32.8 ms, T = 100 the same (its times summed
-/// 953-967 against 933-948 ms), the objectives within the same band of the reference. 1 and 3 mm
-/// did as well at T = 20 but took more subproblems at T = 100 (174 and 179 against 169), where
-/// neighbouring waypoints bring many hinges that near.
+/// relinearized a little off it. `benches/suite.py`, two runs beside two of 0: T = 20 p95
+/// 15.0-15.6 -> 11.6-11.9 ms, max 34.5-35.0 -> 33.4-35.0 ms, T = 100 the same, the objectives
+/// within the same band of the reference. 1 and 3 mm did as well at T = 20 but took more
+/// subproblems at T = 100 (174 and 179 against 169), where neighbouring waypoints bring many
+/// hinges that near.
 const KINK_NEAR: f64 = 5e-4;
 
 /// How a guess takes a hinge: flat, at its kink, or on its slope.
@@ -433,9 +433,8 @@ impl Qp {
     /// The subproblem's solution from a guess of the limits active at it and of the hinges at
     /// their kinks, if the guess is right. At first the last subproblem's active rows are guessed,
     /// and the hinges that `x` breaks or nearly breaks ([`KINK_NEAR`]) at their kinks, the others
-    /// flat. Then, at most [`GUESSES`]
-    /// times: the rows the last guess's step broke are added and those it held with a negative
-    /// multiplier released; a flat hinge the step breaks is put at its kink, and one held there
+    /// flat. Then, at most [`GUESSES`] times: the rows the last guess's step broke are added and
+    /// those it held with a negative multiplier released; a flat hinge the step breaks is put at its kink, and one held there
     /// with a negative multiplier is flat again; one held with a multiplier above its weight is
     /// taken on its slope (its weight times its row in the gradient), and put back at its kink if
     /// the step takes it below. A guess is right when its step, the minimizer of the objective
