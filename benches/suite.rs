@@ -9,7 +9,7 @@
 //! 15 ms; at T = 100: median <= 20 ms. Then five receding-horizon ticks in a row after each T = 20
 //! plan ([`replans`]). The Python runner `benches/suite.py` adds predicted people,
 //! obstacles and a tight-tolerance quality reference.
-//! Run: `cargo bench --bench suite`.
+//! Run: `cargo bench --bench suite [-- --seed N]` (seed 7 by default).
 
 #[path = "../crates/comoto-core/tests/common/mod.rs"]
 mod common;
@@ -171,11 +171,24 @@ impl Samples {
     }
 }
 
+/// The suite's seed: `--seed N` after `--`, 7 by default.
+fn seed_argument() -> u64 {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().position(|a| a == "--seed") {
+        Some(k) => args.get(k + 1).and_then(|v| v.parse().ok()).unwrap_or_else(|| {
+            eprintln!("--seed: expected a non-negative integer");
+            std::process::exit(2)
+        }),
+        None => 7,
+    }
+}
+
 fn main() {
+    let seed = seed_argument();
     let robot = Arc::new(Robot::iiwa14());
     for (n, dt, count) in [(20, 0.1, 100), (100, 0.02, 20)] {
         let planner = Planner::new(robot.clone(), PlannerSettings { n_timesteps: n, dt_s: dt, ..Default::default() }).unwrap();
-        let problems = suite(&planner, count, 7);
+        let problems = suite(&planner, count, seed);
         let (mut times, mut iterations, mut qps, mut converged) = (Vec::new(), Vec::new(), Vec::new(), 0);
         let (mut qp_s, mut clarabel_s, mut total_s) = (0.0, 0.0, 0.0);
         for p in &problems {

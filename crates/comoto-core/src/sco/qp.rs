@@ -14,9 +14,9 @@
 //!
 //! Limits hold for the spline through the waypoints (the `spline` module): they bound the control
 //! points of every segment, linear in the waypoints: each side of each is a [`LimitRow`], built
-//! once per problem. Position limits are rows only at the knots within reach of one ([`GUARD`]
-//! trust sizes, at most [`GUARD_CAP`]), or that a step has pushed past one, and only on that
-//! side; once guarded, a knot's side stays so for the rest of the solve, which keeps the pattern.
+//! once per problem. Position limits are rows only at the knots within [`GUARD`] of one, or that a
+//! step has pushed past one, and only on that side; once guarded, a knot's side stays so for the
+//! rest of the solve, which keeps the pattern.
 //!
 //! Most subproblems never reach Clarabel: their solution is found from a guess of the limit rows
 //! active at it (those of the last subproblem's solution, then those the guess's step breaks) and
@@ -54,19 +54,17 @@ use crate::costs::{BANDWIDTH, ConvexModel};
 use crate::problem::Problem;
 use crate::spline;
 
-/// A knot's position limits become rows of the subproblem once it is within this many trust sizes
-/// of one. Guarding late and re-solving when a step overshoots is cheaper on the suite
-/// (`cargo bench --bench suite`) than carrying the rows early: 0.5 against 2 took the T = 20
-/// median from 8.4 to 6.2 ms.
-const GUARD: f64 = 0.5;
-
-/// ...and at most this far (rad or m). Trust sizes grow on every accepted step, to several radians
-/// late in a solve with obstacles, where [`GUARD`] trust sizes took in every knot: an obstacle
-/// problem's subproblems grew from 580 rows to 1302 and from 10 to 18 interior-point iterations.
-/// Capped, the Python suite (`benches/suite.py`) takes 8 % fewer interior-point iterations and
-/// a third less of their work (rows times iterations), at the same objectives; its T = 20 p95
-/// went from 34 to 31 ms and its max from 58 to 49 ms.
-const GUARD_CAP: f64 = 0.1;
+/// A knot's position limits become rows of the subproblem once it is within this distance (rad or
+/// m) of one. Guarding late and re-solving when a step overshoots is cheaper than carrying every
+/// row, but a reach that grew with the trust size (half of it, at most 0.1) guarded new sides as
+/// the trust grew, and each new side made Clarabel build a new solver. A fixed reach changes which
+/// rows Clarabel sees, not the steps: `cargo bench --bench suite`, two runs beside two of the grown
+/// reach: T = 20 p95 5.3-5.6 -> 4.3-4.4 ms, T = 100 median 22.0-24.2 -> 20.7-22.0 ms, p95 47-49
+/// -> 41-44 ms; on four more seeds of its suite (`-- --seed N`, 1 to 4) the T = 20 p95 went from
+/// 4.3, 4.8, 4.7, 6.2 to 3.9, 4.8, 4.8, 5.8 ms and the T = 100 p95 from 43, 44, 46, 37 to 31, 34,
+/// 44, 33 ms. 0.2 and 0.4 did about as well; 0.5 was slower at T = 20 (p95 5.5 ms).
+/// `benches/suite.py`: the same steps, and times within the noise (four interleaved runs each).
+const GUARD: f64 = 0.3;
 
 /// A sparsity pattern in CSC form and where each assembled entry goes in it (duplicates add up).
 struct Pattern {
@@ -393,7 +391,7 @@ impl Qp {
     /// respect the problem's limits.
     pub fn solve(&mut self, model: &ConvexModel, x: &[f64], trust: f64) -> QpOutcome {
         for row in &self.limits {
-            if row.group != RATES && row.slack(x) < (GUARD * trust).min(GUARD_CAP) {
+            if row.group != RATES && row.slack(x) < GUARD {
                 self.guarded[row.group] = true;
             }
         }
@@ -866,6 +864,29 @@ mod tests {
             model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
         }
         (problem, model, 0.3)
+    }
+
+    /// The sides of the position limits within [`GUARD`] of the knots are rows from the first
+    /// subproblem on, however small its trust size, and no others.
+    #[test]
+    fn the_sides_within_reach_of_a_limit_are_guarded_whatever_the_trust_size() {
+        let robot = Arc::new(Robot::iiwa14());
+        let (n, dof) = (20, robot.dof());
+        let limits = Limits::of(&robot);
+        // Joint 0 held 0.2 below its upper limit, the others at zero, far from theirs.
+        let mut start = vec![0.0; dof];
+        start[0] = limits.upper[0] - 0.2;
+        let problem = Problem::new(robot.clone(), n, 0.1, start.clone(), start, limits).unwrap();
+        let mut model = ConvexModel::new(dof, n);
+        for t in 1..n - 1 {
+            model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
+        }
+        let mut qp = Qp::new(&problem, 100);
+        assert!(matches!(qp.solve(&model, &problem.straight_line(), 1e-3), QpOutcome::Step(_)));
+        for (group, &guarded) in qp.guarded.iter().enumerate() {
+            let (free, upper) = (group / 2, group % 2 == 0);
+            assert_eq!(guarded, upper && free % dof == 0, "side {group} (joint {}, upper {upper}) guarded: {guarded}", free % dof);
+        }
     }
 
     /// A subproblem whose step runs into velocity limits, solved from a guess of its active rows,
