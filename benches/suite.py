@@ -120,7 +120,7 @@ def solve(problems, from_nominal=False, **settings):
         active = (traj.peak_ratio(_ROBOT.velocity_limits).max() > 0.999
                   or np.any(hi > _ROBOT.upper_limits - 1e-3) or np.any(lo < _ROBOT.lower_limits + 1e-3))
         traj.check_limits(_ROBOT.lower_limits, _ROBOT.upper_limits, _ROBOT.velocity_limits)
-        records.append({"T": p.timesteps, "time": result.solve_time, "qp": result.timings["qp"], "clarabel": result.timings["clarabel"],
+        records.append({"T": p.timesteps, "obstacle": bool(p.obstacles), "time": result.solve_time, "qp": result.timings["qp"], "clarabel": result.timings["clarabel"],
                         "iterations": result.iterations,
                         "qps": result.qp_solves, "status": result.status, "objective": result.objective, "active": active})
     return records
@@ -161,6 +161,11 @@ def main():
         s = summary(records, reference, timesteps)
         if s:
             print(f"T = {timesteps}: " + ", ".join(f"{k} {v:.3g}" for k, v in s.items()))
+            for obstacle in (True, False):
+                times = np.array([r["time"] for r in records if r["T"] == timesteps and r["obstacle"] == obstacle]) * 1e3
+                if len(times):
+                    print(f"  {len(times)} problems {'with' if obstacle else 'without'} an obstacle: median ms {np.median(times):.3g}, "
+                          f"p95 ms {np.percentile(times, 95):.3g}, max ms {times.max():.3g}")
     failed = [r["status"] for r in records if r["status"] != "Converged"]
     if failed:
         print("not converged:", ", ".join(sorted(set(failed))))
