@@ -32,6 +32,17 @@ pub const MAX_OBSTACLES: usize = 256;
 /// 22-26 ms on 20 in the same runs.
 pub const COARSE_TIMESTEPS: usize = 20;
 
+/// The coarse plan stops once a step improves the merit by less than this fraction of it (or the
+/// planner's own, if finer): nearer its optimum than the planner's fraction takes it (TrajOpt's
+/// 1e-3), it leaves the fine solve, whose subproblems are five times the size, fewer to do.
+/// `cargo bench --bench suite`, two runs beside two of 1e-3: T = 100 median 22.1-23.1 -> 20.6-20.7
+/// ms, p95 42-43 -> 32-33 ms; seeds 1 to 4 (`-- --seed N`): median 27.2 / 20.1 / 27.4 / 24.6 ->
+/// 22.9 / 19.2 / 26.1 / 21.8 ms. `benches/suite.py`, two runs each: T = 100 median 30.8-31.2 ->
+/// 28.7-29.5 ms, the objectives nearer the tight reference (0.007 % above it on average against
+/// 0.019 %, at most 0.18 % as before), but one obstacle problem 15 % slower (max 162 -> 183-187
+/// ms). 1e-4 did as well at T = 100; 1e-5 worse (median 21.3-21.5 ms), 1e-2 much worse (34-35 ms).
+const COARSE_IMPROVE_FRAC: f64 = 3e-4;
+
 /// Weights of the CoMOTO objective; `None` leaves a term out.
 ///
 /// The defaults are the CoMOTO authors' (distance 2000, visibility 1.5, legibility 2000,
@@ -362,7 +373,8 @@ impl Planner {
             nominal: spline::sample(&scene.nominal, dof, s.dt_s, velocity, &times).0,
             ..scene.clone()
         };
-        let planner = Planner { robot: self.robot.clone(), settings: PlannerSettings { n_timesteps: COARSE_TIMESTEPS, dt_s: dt, ..s.clone() } };
+        let sco = ScoSettings { min_approx_improve_frac: s.sco.min_approx_improve_frac.min(COARSE_IMPROVE_FRAC), ..s.sco.clone() };
+        let planner = Planner { robot: self.robot.clone(), settings: PlannerSettings { n_timesteps: COARSE_TIMESTEPS, dt_s: dt, sco, ..s.clone() } };
         let coarse = planner.plan_from(start, start_velocity.clone(), goal, &coarse_scene, weights, obstacles, Some(&coarse_scene.nominal))?;
         let fine_times: Vec<f64> = (0..n).map(|k| k as f64 * s.dt_s).collect();
         let fine = coarse.status.is_success().then(|| spline::sample(&coarse.trajectory, dof, dt, velocity, &fine_times).0);
