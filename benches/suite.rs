@@ -3,12 +3,12 @@
 //! (dt = 0.02 s). Each draws a start and a goal within the position limits that the velocity
 //! limits allow within the horizon (no joint needs more than 60 % of it at its speed limit), and a
 //! person reaching across the robot's path, shifted by up to 15 cm. Prints the median, p95 and max
-//! solve time (the median of 3 runs of each problem), iterations, subproblems, the shares of time
-//! in the subproblems and in Clarabel (the rest of a subproblem is its guesses of the active rows),
-//! and of problems converged. Targets at T = 20: median <= 2 ms, p95 <= 5 ms, max <=
-//! 15 ms; at T = 100: median <= 20 ms. Then five receding-horizon ticks in a row after each T = 20
-//! plan ([`replans`]). The Python runner `benches/suite.py` adds predicted people,
-//! obstacles and a tight-tolerance quality reference.
+//! solve time (each problem's the median of its times in 3 passes over the suite), iterations,
+//! subproblems, the shares of time in the subproblems and in Clarabel (the rest of a subproblem is
+//! its guesses of the active rows), and of problems converged. Targets at T = 20: median <= 2 ms,
+//! p95 <= 5 ms, max <= 15 ms; at T = 100: median <= 20 ms. Then five receding-horizon ticks in a
+//! row after each T = 20 plan ([`replans`]). The Python runner `benches/suite.py` adds predicted
+//! people, obstacles and a tight-tolerance quality reference.
 //! Run: `cargo bench --bench suite [-- --seed N]` (seed 7 by default).
 
 #[path = "../crates/comoto-core/tests/common/mod.rs"]
@@ -191,11 +191,15 @@ fn main() {
         let problems = suite(&planner, count, seed);
         let (mut times, mut iterations, mut qps, mut converged) = (Vec::new(), Vec::new(), Vec::new(), 0);
         let (mut qp_s, mut clarabel_s, mut total_s) = (0.0, 0.0, 0.0);
-        for p in &problems {
-            let runs: Vec<_> = (0..3).map(|_| planner.plan(p.start.clone(), p.goal.clone(), &p.scene, &Weights::default(), &[]).unwrap()).collect();
-            let mut run_times: Vec<f64> = runs.iter().map(|r| r.timings.total_s).collect();
+        // Three passes over the suite, each problem's time the median of its three: problems
+        // follow one another, as plans do, and no solve starts from the solvers of its own last run.
+        let passes: Vec<Vec<ScoResult>> = (0..3)
+            .map(|_| problems.iter().map(|p| planner.plan(p.start.clone(), p.goal.clone(), &p.scene, &Weights::default(), &[]).unwrap()).collect())
+            .collect();
+        for k in 0..problems.len() {
+            let mut run_times: Vec<f64> = passes.iter().map(|pass| pass[k].timings.total_s).collect();
             run_times.sort_by(f64::total_cmp);
-            let r = &runs[0];
+            let r = &passes[0][k];
             times.push(run_times[1] * 1e3);
             iterations.push(r.iterations as f64);
             qps.push(r.qp_solves as f64);

@@ -35,12 +35,11 @@ pub const COARSE_TIMESTEPS: usize = 20;
 /// The coarse plan stops once a step improves the merit by less than this fraction of it (or the
 /// planner's own, if finer): nearer its optimum than the planner's fraction takes it (TrajOpt's
 /// 1e-3), it leaves the fine solve, whose subproblems are five times the size, fewer to do.
-/// `cargo bench --bench suite`, two runs beside two of 1e-3: T = 100 median 22.1-23.1 -> 20.6-20.7
-/// ms, p95 42-43 -> 32-33 ms; seeds 1 to 4 (`-- --seed N`): median 27.2 / 20.1 / 27.4 / 24.6 ->
-/// 22.9 / 19.2 / 26.1 / 21.8 ms. `benches/suite.py`, two runs each: T = 100 median 30.8-31.2 ->
-/// 28.7-29.5 ms, the objectives nearer the tight reference (0.007 % above it on average against
-/// 0.019 %, at most 0.18 % as before), but one obstacle problem 15 % slower (max 162 -> 183-187
-/// ms). 1e-4 did as well at T = 100; 1e-5 worse (median 21.3-21.5 ms), 1e-2 much worse (34-35 ms).
+/// `cargo bench --bench suite`, two runs beside two of 1e-3: T = 100 p95 39-40 -> 30-31 ms, max 44
+/// -> 40 ms, the median the same (23.1-23.5 against 23.3-23.4 ms). `benches/suite.py`, two runs
+/// each: T = 100 median 30.8-31.2 -> 28.7-29.5 ms, the objectives nearer the tight reference
+/// (0.007 % above it on average against 0.019 %, at most 0.18 % as before), but one obstacle
+/// problem 15 % slower (max 162 -> 183-187 ms). 1e-4 did about as well; 1e-5 and 1e-2 worse.
 const COARSE_IMPROVE_FRAC: f64 = 3e-4;
 
 /// Weights of the CoMOTO objective; `None` leaves a term out.
