@@ -33,7 +33,7 @@
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
-//! keeps the last solvers it built ([`SPARE`]) and their factorizations of an objective
+//! keeps the last solver it built ([`SPARE`]) and its last factorization of an objective
 //! ([`SPARE_NEWTON`]), so the next solve of the same structure, such as a receding horizon's next
 //! step, starts by updating their values.
 //!
@@ -240,33 +240,11 @@ struct Built {
     guarded: Vec<bool>,
 }
 
-/// How many solvers, and factorizations of an objective, a thread keeps for later subproblems of
-/// the same structure: a nominal plan and the CoMOTO plan from it, or a coarse plan and the fine
-/// one, would each evict the other's. `benches/suite.py` (a nominal, then a plan, per problem),
-/// two runs beside two with one: T = 20 median 2.70-2.82 -> 2.58-2.70 ms, T = 100 median
-/// 27.7-29.1 -> 27.1-28.0 ms; `cargo bench --bench suite` the same.
-const SPARES: usize = 2;
-
 thread_local! {
-    /// The solvers of this thread's last subproblems, newest first, for the next with the same
-    /// structure.
-    static SPARE: RefCell<Vec<Built>> = const { RefCell::new(Vec::new()) };
-    /// ...and their factorizations of a subproblem's objective.
-    static SPARE_NEWTON: RefCell<Vec<Newton>> = const { RefCell::new(Vec::new()) };
-}
-
-/// Keeps `item` as the newest of `spares`, the oldest beyond [`SPARES`] dropped.
-fn keep<T>(spares: &RefCell<Vec<T>>, item: T) {
-    let mut spares = spares.borrow_mut();
-    spares.insert(0, item);
-    spares.truncate(SPARES);
-}
-
-/// Takes the newest of `spares` that `fits`.
-fn take<T>(spares: &RefCell<Vec<T>>, fits: impl Fn(&T) -> bool) -> Option<T> {
-    let mut spares = spares.borrow_mut();
-    let k = spares.iter().position(fits)?;
-    Some(spares.remove(k))
+    /// The solver of this thread's last subproblem, for the next with the same structure.
+    static SPARE: RefCell<Option<Built>> = const { RefCell::new(None) };
+    /// ...and its last factorization of a subproblem's objective.
+    static SPARE_NEWTON: RefCell<Option<Newton>> = const { RefCell::new(None) };
 }
 
 /// The outcome of one QP solve.
@@ -340,10 +318,10 @@ impl Drop for Qp {
     fn drop(&mut self) {
         if let (Some(patterns), Some(solver)) = (self.patterns.take(), self.solver.take()) {
             let built = Built { patterns, cones: std::mem::take(&mut self.cones), max_iter: self.settings.max_iter, solver, guarded: std::mem::take(&mut self.guarded) };
-            SPARE.with(|spares| keep(spares, built));
+            SPARE.with(|spare| *spare.borrow_mut() = Some(built));
         }
         if let Some(newton) = self.newton.take() {
-            SPARE_NEWTON.with(|spares| keep(spares, newton));
+            SPARE_NEWTON.with(|spare| *spare.borrow_mut() = Some(newton));
         }
     }
 }
@@ -470,7 +448,7 @@ impl Qp {
         let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
         let fits = |newton: &Newton| newton.pattern.matches(n_free, &self.p.rows, &self.p.cols);
         if !self.newton.as_ref().is_some_and(fits) {
-            let spare = SPARE_NEWTON.with(|spares| take(spares, fits));
+            let spare = SPARE_NEWTON.with(|spare| spare.borrow_mut().take()).filter(fits);
             self.newton = spare.or_else(|| Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols)));
         }
         let newton = self.newton.as_mut()?;
@@ -582,7 +560,8 @@ impl Qp {
         if structure_changed {
             self.solver = None;
             let max_iter = self.settings.max_iter;
-            let spare = SPARE.with(|spares| take(spares, |b| b.max_iter == max_iter && b.patterns.0.matches(n_vars, &self.p.rows, &self.p.cols)));
+            let spare = SPARE.with(|spare| spare.borrow_mut().take())
+                .filter(|b| b.max_iter == max_iter && b.patterns.0.matches(n_vars, &self.p.rows, &self.p.cols));
             // A spare built with more sides guarded fits once they are guarded here too: a few
             // rows more cost less than building a solver (`cargo bench --bench suite`, two runs
             // beside the build before: T = 20 p95 5.7-5.8 -> 5.6 ms, max 11.4 -> 9.3 ms;
@@ -886,20 +865,6 @@ mod tests {
         (problem, model, 0.3)
     }
 
-    /// A thread keeps its [`SPARES`] newest spares and hands out the newest that fits.
-    #[test]
-    fn the_newest_spares_are_kept_and_the_newest_that_fits_is_taken() {
-        let spares = RefCell::new(Vec::new());
-        for item in 0..=SPARES {
-            keep(&spares, item);
-        }
-        assert_eq!(*spares.borrow(), (1..=SPARES).rev().collect::<Vec<_>>(), "the oldest is dropped");
-        assert_eq!(take(&spares, |&item| item < SPARES), Some(SPARES - 1));
-        assert!(!spares.borrow().contains(&(SPARES - 1)), "a taken spare is gone");
-        assert_eq!(take(&spares, |&item| item > SPARES), None);
-        assert_eq!(spares.borrow().len(), SPARES - 1);
-    }
-
     /// The sides of the position limits within [`GUARD`] of the knots are rows from the first
     /// subproblem on, however small its trust size, and no others.
     #[test]
@@ -965,7 +930,7 @@ mod tests {
             let step = qp.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
             (step, qp.guarded.iter().filter(|&&g| g).count())
         };
-        SPARE.with(|spares| spares.borrow_mut().clear());
+        SPARE.with(|spare| spare.borrow_mut().take());
         let (alone, guarded_alone) = step(false);
         assert_eq!(guarded_alone, 0, "no knot is near a position limit");
         // Dropped, the solver that guards every side is the spare of the next subproblem.
