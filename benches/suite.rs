@@ -3,7 +3,7 @@
 //! (dt = 0.02 s). Each draws a start and a goal within the position limits that the velocity
 //! limits allow within the horizon (no joint needs more than 60 % of it at its speed limit), and a
 //! person reaching across the robot's path, shifted by up to 15 cm. Prints the median, p95 and max
-//! solve time (each problem's the median of its times in 3 passes over the suite), iterations,
+//! solve time (for each problem, the median of its times in 3 passes over the suite), iterations,
 //! subproblems, the shares of time in the subproblems and in Clarabel (the rest of a subproblem is
 //! its guesses of the active rows), and of problems converged. Targets at T = 20: median <= 2 ms,
 //! p95 <= 5 ms, max <= 15 ms; at T = 100: median <= 20 ms. Then five receding-horizon ticks in a

@@ -35,8 +35,8 @@ pub const COARSE_TIMESTEPS: usize = 20;
 /// The coarse plan stops once a step improves the merit by less than this fraction of it (or the
 /// planner's own, if finer): nearer its optimum than the planner's fraction takes it (TrajOpt's
 /// 1e-3), it leaves the fine solve, whose subproblems are five times the size, fewer to do.
-/// `cargo bench --bench suite`, two runs beside two of 1e-3: T = 100 p95 39-40 -> 30-31 ms, max 44
-/// -> 40 ms, the median the same (23.1-23.5 against 23.3-23.4 ms). `benches/suite.py`, two runs
+/// `cargo bench --bench suite`, three runs beside two of 1e-3: T = 100 p95 41 -> 31-32 ms, max 45-46
+/// -> 40-41 ms, the median about the same (23.4-24.0 against 24.4 ms). `benches/suite.py`, two runs
 /// each: T = 100 median 30.8-31.2 -> 28.7-29.5 ms, the objectives nearer the tight reference
 /// (0.007 % above it on average against 0.019 %, at most 0.18 % as before), but one obstacle
 /// problem 15 % slower (max 162 -> 183-187 ms). 1e-4 did about as well; 1e-5 and 1e-2 worse.

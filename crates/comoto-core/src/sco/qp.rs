@@ -58,11 +58,11 @@ use crate::spline;
 /// m) of one. Guarding late and re-solving when a step overshoots is cheaper than carrying every
 /// row, but a reach that grew with the trust size (half of it, at most 0.1) guarded new sides as
 /// the trust grew, and each new side made Clarabel build a new solver. A fixed reach changes which
-/// rows Clarabel sees, not the steps. `cargo bench --bench suite`, two runs beside two of the
-/// grown reach: T = 20 the same (median 1.67-1.69 against 1.66-1.71 ms, p95 6.3-6.5 against
-/// 6.0-6.7 ms); T = 100 p95 45-48 -> 31-32 ms and max 47-48 -> 39-40 ms, its median 21.5-21.9 ->
-/// 23.5-23.6 ms. 0.15 and 0.5 did no better. `benches/suite.py`: the same steps, and times within
-/// the noise (four interleaved runs each).
+/// rows Clarabel sees, not the steps. `cargo bench --bench suite`, three runs beside four of the
+/// grown reach: T = 20 the same (median 1.69-1.74 against 1.73-1.83 ms, p95 6.1-6.6 against
+/// 6.1-6.4 ms); T = 100 p95 39-58 -> 31-32 ms and max 48-61 -> 40-41 ms, its median 22.5-24.0
+/// (one run 29.7) -> 23.4-24.0 ms. 0.15 and 0.5 did no better. `benches/suite.py`: the same
+/// steps, and times within the noise (four interleaved runs each).
 const GUARD: f64 = 0.3;
 
 /// A sparsity pattern in CSC form and where each assembled entry goes in it (duplicates add up).
