@@ -2,6 +2,7 @@
 with the person, the speed law in the loop, and bad input."""
 
 import re
+import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
@@ -85,6 +86,28 @@ def test_the_speed_law_stops_the_arm_in_the_way_and_not_otherwise(robot, nominal
     free = sim.execute(robot, nominal, person=person_at(np.array([-3.0, 0.0, 0.5])), speed=baselines.speed_fraction, duration=2.5)
     assert free.reached
     np.testing.assert_allclose(free.commanded, sim.execute(robot, nominal, duration=2.5).commanded, atol=1e-9)
+
+
+def test_torque_beyond_the_effort_limits_is_measured(robot, nominal):
+    q0 = nominal.positions[0]
+    # At rest the controller asks for the gravity torques: MuJoCo's inverse dynamics, over the URDF's efforts.
+    model, names = sim.build(robot)
+    data = mujoco.MjData(model)
+    joints = [names["joints"][n] for n in robot.joint_names]
+    data.qpos[model.jnt_qposadr[joints]] = q0
+    mujoco.mj_inverse(model, data)
+    limits = {j.get("name"): j.find("limit") for j in ET.fromstring(robot.urdf.text).iter("joint")}
+    effort = np.array([float(limits[n].get("effort")) for n in robot.joint_names])
+    held = sim.execute(robot, comoto.Trajectory([0.0, 0.5], [q0, q0], robot.joint_names))
+    assert held.torque_ratio[0] == pytest.approx(np.max(np.abs(data.qfrc_inverse[model.jnt_dofadr[joints]]) / effort), rel=1e-9)
+    assert held.saturation_time == 0 and sim.execute(robot, nominal).saturation_time == 0
+    # A jerk of the shoulder (0.3 rad in 0.1 s, 180 rad/s^2) asks for more than its 320 N m.
+    jerk = comoto.Trajectory([0.0, 0.1], [q0, q0 + 0.3 * np.eye(robot.dof)[1]], robot.joint_names)
+    simulation = sim.Simulation(robot, q0)
+    simulation.run(jerk, 0.2)
+    run = simulation.execution(jerk.positions[-1])
+    assert run.torque_ratio.max() > 1.5 and 0.01 < run.saturation_time < 0.2
+    assert run.tracking_error > 1e-2  # the motor gives its limit and the arm falls behind
 
 
 def test_bad_input_is_refused(robot, nominal):

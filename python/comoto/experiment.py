@@ -220,12 +220,12 @@ class Experiment:
             step = int(round(1.0 / (metrics.HUMAN_HZ * sim.TIMESTEP)))
             motion, q, commanded = run.trajectory(), run.positions[::step], run.commanded[::step]
             measured = {"peak_speed_ratio": float((np.abs(run.velocities) / limits).max()), "tracking_error_mm": 1e3 * float(run.tool_error.max()),
-                        "contact_time": run.contact_time, "peak_penetration_mm": 1e3 * run.peak_penetration}
+                        "contact_time": run.contact_time, "peak_penetration_mm": 1e3 * run.peak_penetration, "saturation_time": run.saturation_time}
         else:
             motion = baselines.speed_adjusted(self.robot, self.points, trajectory, truth, cap_s=RUN_S, scale=factor)[0] if speed else trajectory
             q = commanded = motion(times)
             measured = {"peak_speed_ratio": float(motion.peak_ratio(limits).max()), "tracking_error_mm": 0.0,
-                        "contact_time": float("nan"), "peak_penetration_mm": float("nan")}
+                        "contact_time": float("nan"), "peak_penetration_mm": float("nan"), "saturation_time": float("nan")}
         measured["goal_time"] = metrics.settling_time(times, q, trajectory.positions[-1])
         return motion, q, commanded, measured
 
@@ -282,6 +282,7 @@ class Experiment:
                     "tracking_error_mm": 0.0 if run.execution is None else 1e3 * float(run.execution.tool_error.max()),
                     "contact_time": float("nan") if run.execution is None else run.execution.contact_time,
                     "peak_penetration_mm": float("nan") if run.execution is None else 1e3 * run.execution.peak_penetration,
+                    "saturation_time": float("nan") if run.execution is None else run.execution.saturation_time,
                     "solve_time_p50": float(np.median(solves)), "solve_time_p99": float(np.percentile(solves, 99)),
                     "deadline_misses": float(run.deadline_misses), "replans": float(sum(c.replanned for c in run.commands)),
                     "goal_time": metrics.settling_time(times, q, plans.goal),

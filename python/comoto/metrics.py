@@ -39,6 +39,7 @@ METRICS = (
     Metric("goal_reached", "goal", True, ranked=False, unit="%"),
     Metric("peak_speed_ratio", "v/limit", False, ranked=False, digits=2),
     Metric("tracking_error_mm", "track (mm)", False, ranked=False),
+    Metric("saturation_time", "sat (s)", False, ranked=False, digits=3),
     Metric("contact_time", "contact (s)", False, digits=2),
     Metric("peak_penetration_mm", "pen (mm)", False),
     Metric("protective_breaks", "floor (s)", False, digits=2),

@@ -38,6 +38,10 @@ class Execution:
     """Commanded joint values."""
     tool_error: np.ndarray
     """Distance between the executed and the commanded tool position (m)."""
+    torque_ratio: np.ndarray
+    """The torque the controller asked of each joint over the URDF's effort limit (its largest
+    over the joints; ``(len(times),)``). Above 1 the motor gives only its limit, and the arm falls
+    behind its command: a command the arm cannot follow."""
     contacts: tuple
     """The deepest :class:`Contact` of every physics step in contact with the person."""
     joint_names: tuple
@@ -53,6 +57,11 @@ class Execution:
     def tracking_error(self):
         """Largest joint tracking error (rad)."""
         return float(np.abs(self.positions - self.commanded).max())
+
+    @property
+    def saturation_time(self):
+        """Time the controller asked a joint for more torque than its effort limit (s)."""
+        return float(np.count_nonzero(self.torque_ratio > 1.0)) * TIMESTEP
 
     @property
     def contact_time(self):
@@ -112,6 +121,8 @@ class Simulation:
         joints = [names["joints"][n] for n in robot.joint_names]
         self._qadr, self._dadr = self.model.jnt_qposadr[joints], self.model.jnt_dofadr[joints]
         self._actuators = [self.model.actuator(n).id for n in robot.joint_names]
+        # MuJoCo clamps a joint's actuator force to the URDF's effort (inf where there is none).
+        self._effort = np.where(self.model.jnt_actfrclimited[joints], self.model.jnt_actfrcrange[joints, 1], np.inf)
         self._mocap = [self.model.body(n).mocapid[0] for n in names["person"]]
         self._person_geoms = {self.model.body(n).id: n.removeprefix("person_") for n in names["person"]}
         self._tip = names["tip"]
@@ -122,7 +133,7 @@ class Simulation:
         self.data.qpos[self._qadr] = q0
         self._k = 0  # physics steps taken
         self._fraction = 1.0
-        self._records = {"positions": [], "velocities": [], "commanded": [], "tool": []}
+        self._records = {"positions": [], "velocities": [], "commanded": [], "tool": [], "torque_ratio": []}
         self.contacts = []
 
     @property
@@ -168,7 +179,9 @@ class Simulation:
             mujoco.mj_step1(model, data)
             self._record(q, qd, q_ref)
             mujoco.mj_fullM(model, data, self._mass)
-            data.ctrl[self._actuators] = self._mass[robot_dofs] @ (qdd_ref + KP * (q_ref - q) + KD * (qd_ref - qd)) + data.qfrc_bias[self._dadr]
+            torque = self._mass[robot_dofs] @ (qdd_ref + KP * (q_ref - q) + KD * (qd_ref - qd)) + data.qfrc_bias[self._dadr]
+            data.ctrl[self._actuators] = torque
+            self._records["torque_ratio"].append(float(np.max(np.abs(torque) / self._effort)))
             mujoco.mj_step2(model, data)
             self._k += 1
         return progress
@@ -189,7 +202,7 @@ class Simulation:
         times = self.t0 + np.arange(len(records["positions"])) * TIMESTEP
         tool_ref = np.array([self.robot.fk(q, self._tip)[:3, 3] for q in records["commanded"]])
         return Execution(times, records["positions"], records["velocities"], records["commanded"], np.linalg.norm(records["tool"] - tool_ref, axis=1),
-                         tuple(self.contacts), tuple(self.robot.joint_names), metrics.settling_time(times, records["positions"], goal))
+                         records["torque_ratio"], tuple(self.contacts), tuple(self.robot.joint_names), metrics.settling_time(times, records["positions"], goal))
 
 
 def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, speed=None):
