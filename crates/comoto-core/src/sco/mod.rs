@@ -265,6 +265,7 @@ fn unsolved(problem: &Problem, x: Vec<f64>, status: ScoStatus, state: &mut Traje
 pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings) -> Result<ScoResult> {
     settings.validate()?;
     let started = Instant::now();
+    qp::drop_spare_solver();
     // Beyond what an `Instant` holds, a limit is no limit.
     let deadline = settings.time_limit_s.and_then(|limit| started.checked_add(Duration::try_from_secs_f64(limit).ok()?));
     let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);

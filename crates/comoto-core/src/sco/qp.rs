@@ -28,14 +28,26 @@
 //! obstacle problems of `benches/suite.py` from a median of 7.3-7.6 to 5.8-5.9 ms, and taking
 //! those their weights cannot hold at their kinks on their slopes (a low penalty's constraint
 //! terms) its T = 20 p95 from 16.3-19.1 to 12.7-14.0 ms: of the obstacle problems' 390
-//! subproblems, 108 reach Clarabel against 175. Clarabel solves the rest: a guess that fails, a
-//! model with norms.
+//! subproblems, 108 reach Clarabel against 175. A guess fails where many rows change at once: a
+//! plan at its velocity limits over much of its path, with some 55 rows active, can cycle.
+//!
+//! A model with no hinges or norms whose guesses fail goes to a primal active-set method
+//! ([`Qp::active_set_step`]) on the same factorization before Clarabel: one row joins or leaves
+//! at a time, each step keeps every limit, and it cannot cycle as the guesses can. On the suite
+//! (`cargo bench --bench suite`, two runs beside two without it) the T = 20 p95 went from 6.0-6.2
+//! to 3.7-3.9 ms and the max from 12.2-12.5 to 6.0-6.1 ms, Clarabel's share of the time from 30
+//! to 6 %, the median and T = 100 the same; `benches/suite.py`'s problems without an obstacle
+//! from a p95 of 8.6 to 5.6 ms, the objectives as near the tight reference as before. Clarabel
+//! solves the rest: a model with hinges or norms whose guesses fail, and the long horizons'.
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
-//! keeps the last solver it built ([`SPARE`]) and its last factorization of an objective
-//! ([`SPARE_NEWTON`]), so the next solve of the same structure, such as a receding horizon's next
-//! step, starts by updating their values.
+//! keeps the last solver it built ([`SPARE`]) for the next subproblem of the same structure in
+//! the same solve, and its last factorization of an objective ([`SPARE_NEWTON`]) for any: a
+//! receding horizon's next step starts by updating its values. A solver is not kept from one
+//! solve to the next ([`drop_spare_solver`]): updated, it keeps the equilibration of the data
+//! it was built for, and its solutions differ from a new one's at its tolerance, so that a
+//! solve's answer would depend on what the thread solved before.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
 //! slack per hinge and one per norm. Rows, in cone order: the guarded position limits, the
@@ -145,6 +157,81 @@ const ACTIVE: f64 = 1e-4;
 /// hinges that near.
 const KINK_NEAR: f64 = 5e-4;
 
+/// Subproblems with more free variables than this go to Clarabel rather than the active-set
+/// method ([`Qp::active_set_step`]): it changes its working set a row at a time, and the suite's
+/// T = 100 subproblems (686 free variables, some 500 rows active) never finished in [`CHANGES`].
+const ACTIVE_SET_FREE: usize = 300;
+/// Changes of the working set the active-set method may make in one subproblem (on the suite's
+/// T = 20 problems, those that finished took at most 57)...
+const CHANGES: usize = 100;
+/// ...and rows it may hold.
+const WORKING: usize = 128;
+/// A row whose pivot in the working set's Cholesky factor is below this share of its diagonal
+/// depends on the set's rows. At 1e-9, 13 of the core suite's subproblems stopped at a row that
+/// merely came near; 6 at 1e-12.
+const DEPENDENT: f64 = 1e-12;
+
+/// The working set of the active-set method: its rows and the Cholesky factor `L` of their
+/// `A P^-1 A'`, row by row (`l[i]` holds row `i` up to its diagonal).
+#[derive(Default)]
+struct Working {
+    rows: Vec<Guessed>,
+    l: Vec<Vec<f64>>,
+}
+
+impl Working {
+    /// Adds `row` unless it depends on the set's rows (its pivot below [`DEPENDENT`] of its
+    /// diagonal).
+    fn add(&mut self, row: Guessed) -> bool {
+        let diagonal = row.dot(&row.solved);
+        let mut new: Vec<f64> = self.rows.iter().map(|other| row.dot(&other.solved)).collect();
+        for j in 0..new.len() {
+            new[j] = (new[j] - (0..j).map(|m| self.l[j][m] * new[m]).sum::<f64>()) / self.l[j][j];
+        }
+        let pivot = diagonal - new.iter().map(|v| v * v).sum::<f64>();
+        // Written so that a NaN pivot counts as dependent.
+        if pivot.is_nan() || pivot <= DEPENDENT * diagonal {
+            return false;
+        }
+        new.push(pivot.sqrt());
+        self.l.push(new);
+        self.rows.push(row);
+        true
+    }
+
+    /// Removes row `i`: Givens rotations of the columns from `i` on bring the factor with its row
+    /// taken out back to lower-triangular form.
+    fn remove(&mut self, i: usize) {
+        self.rows.remove(i);
+        self.l.remove(i);
+        for c in i..self.l.len() {
+            let (a, b) = (self.l[c][c], self.l[c][c + 1]);
+            let r = a.hypot(b);
+            let (cos, sin) = (a / r, b / r);
+            for row in &mut self.l[c..] {
+                let (u, v) = (row[c], row[c + 1]);
+                row[c] = cos * u + sin * v;
+                row[c + 1] = -sin * u + cos * v;
+            }
+            self.l[c].pop();
+        }
+    }
+
+    /// The multipliers that put the rows at their bounds from `unconstrained`:
+    /// `A P^-1 A' lambda = A unconstrained - b`.
+    fn multipliers(&self, unconstrained: &[f64]) -> DVector<f64> {
+        let k = self.rows.len();
+        let mut y = DVector::from_fn(k, |i, _| self.rows[i].dot(unconstrained) - self.rows[i].bound);
+        for j in 0..k {
+            y[j] = (y[j] - (0..j).map(|m| self.l[j][m] * y[m]).sum::<f64>()) / self.l[j][j];
+        }
+        for j in (0..k).rev() {
+            y[j] = (y[j] - (j + 1..k).map(|m| self.l[m][j] * y[m]).sum::<f64>()) / self.l[j][j];
+        }
+        y
+    }
+}
+
 /// How a guess takes a hinge: flat, at its kink, or on its slope.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Shape {
@@ -247,6 +334,11 @@ thread_local! {
     static SPARE_NEWTON: RefCell<Option<Newton>> = const { RefCell::new(None) };
 }
 
+/// Drops this thread's spare solver: a solve starts with none.
+pub(crate) fn drop_spare_solver() {
+    SPARE.with(|spare| spare.borrow_mut().take());
+}
+
 /// The outcome of one QP solve.
 pub(crate) enum QpOutcome {
     /// The step for every waypoint (zero at the fixed ones), indexed like the trajectory.
@@ -301,6 +393,8 @@ pub(crate) struct Qp {
     settings: DefaultSettings<f64>,
     /// The factorization of `P` alone, for subproblems solved from a guess of their active rows.
     newton: Option<Newton>,
+    /// The subproblem's Newton step with that factorization, once computed.
+    unconstrained: Option<Vec<f64>>,
     /// The limit rows active at the last subproblem's solution: the first guess for the next
     /// (without it, the T = 20 suite's median was 2.1-2.4 ms rather than 1.1-1.3).
     seed: Vec<usize>,
@@ -375,6 +469,7 @@ impl Qp {
             solver: None,
             settings,
             newton: None,
+            unconstrained: None,
             seed: Vec::new(),
             deadline: None,
             clarabel_s: 0.0,
@@ -395,7 +490,7 @@ impl Qp {
             }
         }
         self.assemble_objective(model, trust);
-        if let Some(step) = self.guessed_step(model, x) {
+        if let Some(step) = self.guessed_step(model, x).or_else(|| self.active_set_step(model, x)) {
             return QpOutcome::Step(step);
         }
         let clock = Instant::now();
@@ -446,15 +541,8 @@ impl Qp {
             return None;
         }
         let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
-        let fits = |newton: &Newton| newton.pattern.matches(n_free, &self.p.rows, &self.p.cols);
-        if !self.newton.as_ref().is_some_and(fits) {
-            let spare = SPARE_NEWTON.with(|spare| spare.borrow_mut().take()).filter(fits);
-            self.newton = spare.or_else(|| Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols)));
-        }
-        let newton = self.newton.as_mut()?;
-        newton.factor(&self.p.values)?;
-        let mut newton_step: Vec<f64> = self.q[..n_free].iter().map(|g| -g).collect();
-        newton.solve(&mut newton_step);
+        let newton_step = self.newton_step()?;
+        let newton = self.newton.as_mut().expect("factored by newton_step");
         let mut is_active = vec![false; self.limits.len()];
         let mut active: Vec<Guessed> = Vec::new();
         for &r in &self.seed {
@@ -547,6 +635,93 @@ impl Qp {
         None
     }
 
+    /// The minimizer of the subproblem's objective over the free steps alone, `-P^-1 q`, with `P`
+    /// factored (once per subproblem); `None` if `P` is not positive definite.
+    fn newton_step(&mut self) -> Option<Vec<f64>> {
+        if let Some(step) = &self.unconstrained {
+            return Some(step.clone());
+        }
+        let n_free = self.n_free;
+        let fits = |newton: &Newton| newton.pattern.matches(n_free, &self.p.rows, &self.p.cols);
+        if !self.newton.as_ref().is_some_and(fits) {
+            let spare = SPARE_NEWTON.with(|spare| spare.borrow_mut().take()).filter(fits);
+            self.newton = spare.or_else(|| Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols)));
+        }
+        let newton = self.newton.as_mut()?;
+        newton.factor(&self.p.values)?;
+        let mut step: Vec<f64> = self.q[..n_free].iter().map(|g| -g).collect();
+        newton.solve(&mut step);
+        self.unconstrained = Some(step.clone());
+        Some(step)
+    }
+
+    /// The subproblem's solution by a primal active-set method (Nocedal and Wright's Algorithm
+    /// 16.3), for a model with no hinges or norms and at most [`ACTIVE_SET_FREE`] free variables.
+    /// From the step zero, which keeps every limit, and a working set of the last solution's
+    /// active rows that are at their bounds at `x`, each iteration moves towards the minimizer
+    /// with the working rows at their bounds: a row that blocks the way joins the set; at the
+    /// minimizer, the row with the most negative multiplier leaves it; none negative is the KKT
+    /// conditions. The working rows' `A P^-1 A'` is kept as a Cholesky factor, updated by each
+    /// change. `None`, for Clarabel, after [`CHANGES`] changes, with more than [`WORKING`] rows,
+    /// or at a blocking row that depends on the set's.
+    fn active_set_step(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
+        let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
+        if !model.hinges.is_empty() || !model.norms.is_empty() || n_free > ACTIVE_SET_FREE || self.seed.len() > WORKING {
+            return None;
+        }
+        let unconstrained = self.newton_step()?;
+        let newton = self.newton.as_mut().expect("factored by newton_step");
+        let bounds: Vec<f64> = self.limits.iter().map(|row| row.slack(x)).collect();
+        if bounds.iter().any(|&b| b < -HELD) {
+            return None;
+        }
+        let forms: Vec<Vec<(usize, f64)>> = self.limits.iter().map(|row| row.form.iter().filter_map(|&(i, c)| Some((column(dof, n, i)?, c))).collect()).collect();
+        let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
+        let mut working = Working::default();
+        let mut in_working = vec![false; self.limits.len()];
+        // Rows away from their bounds at the step zero would let a row dependent on them block.
+        for &r in self.seed.iter().filter(|&&r| bounds[r] <= HELD) {
+            in_working[r] = working.add(Guessed::new(&self.limits[r].form, bounds[r], r, newton, dof, n));
+        }
+        let mut delta = vec![0.0; n_free];
+        for _ in 0..CHANGES {
+            let multipliers = working.multipliers(&unconstrained);
+            let mut direction = unconstrained.clone();
+            for (lambda, row) in multipliers.iter().zip(&working.rows) {
+                direction.iter_mut().zip(&row.solved).for_each(|(d, s)| *d -= lambda * s);
+            }
+            direction.iter_mut().zip(&delta).for_each(|(p, d)| *p -= d);
+            let (mut alpha, mut blocking) = (1.0, None);
+            for (r, form) in forms.iter().enumerate().filter(|(r, _)| !in_working[*r]) {
+                let rate = dot(form, &direction);
+                if rate > 0.0 {
+                    let reach = (bounds[r] - dot(form, &delta)).max(0.0) / rate;
+                    if reach < alpha {
+                        (alpha, blocking) = (reach, Some(r));
+                    }
+                }
+            }
+            delta.iter_mut().zip(&direction).for_each(|(d, p)| *d += alpha * p);
+            if let Some(r) = blocking {
+                if working.rows.len() == WORKING || !working.add(Guessed::new(&self.limits[r].form, bounds[r], r, newton, dof, n)) {
+                    return None;
+                }
+                in_working[r] = true;
+                continue;
+            }
+            let (worst, least) = multipliers.iter().enumerate().fold((0, 0.0), |(k, m), (i, &l)| if l < m { (i, l) } else { (k, m) });
+            if least >= -1e-12 * multipliers.amax() {
+                self.seed = working.rows.iter().zip(multipliers.iter()).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
+                let mut step = vec![0.0; n * dof];
+                step[dof..dof + n_free].copy_from_slice(&delta);
+                return Some(step);
+            }
+            in_working[working.rows[worst].row] = false;
+            working.remove(worst);
+        }
+        None
+    }
+
     fn solve_guarded(&mut self, model: &ConvexModel, x: &[f64]) -> Result<Vec<f64>, SolverStatus> {
         self.assemble_rows(model, x);
         let n_vars = self.q.len();
@@ -625,6 +800,7 @@ impl Qp {
         let n_free = self.n_free;
         self.p.clear();
         self.q.clear();
+        self.unconstrained = None;
 
         // Objective: the banded Hessian's upper triangle over free waypoints, every entry the
         // terms can write kept (zero or not), so that the pattern stays the same between steps.
@@ -910,6 +1086,61 @@ mod tests {
         let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(gap < 1e-6, "the steps differ by {gap}");
         assert!((model.value_at(&guessed) - model.value_at(&solved)).abs() < 1e-6 * model.value_at(&solved).abs().max(1.0));
+    }
+
+    /// A subproblem whose step runs into velocity limits over many waypoints, solved by the
+    /// active-set method from no working set and again from the next point with the last
+    /// solution's active rows, has the solutions Clarabel finds with every row in it.
+    #[test]
+    fn an_active_set_step_is_clarabels_solution() {
+        let (problem, mut model, trust) = subproblem();
+        let dof = problem.robot().dof();
+        for t in [4, 9, 14] {
+            model.add_linear(1.0, t, (0..dof).map(|j| if (t + j) % 2 == 0 { -1.0 } else { 1.0 }));
+        }
+        let mut qp = Qp::new(&problem, 100);
+        qp.guard_all();
+        (qp.settings.tol_gap_abs, qp.settings.tol_gap_rel, qp.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
+        let mut x = problem.straight_line();
+        for from_seed in [false, true] {
+            qp.assemble_objective(&model, trust);
+            let stepped = qp.active_set_step(&model, &x).expect("the active-set method solves the subproblem");
+            let active = qp.seed.len();
+            assert!(active >= 10, "{active} rows are active");
+            let solved = qp.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
+            let gap = stepped.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(gap < 1e-6, "from the seed: {from_seed}; the steps differ by {gap}");
+            x.iter_mut().zip(&stepped).for_each(|(a, d)| *a += d);
+            assert!(qp.limits.iter().all(|row| row.slack(&x) >= -HELD), "the step breaks a limit");
+            qp.seed = (0..qp.limits.len()).filter(|&r| qp.limits[r].slack(&x) <= HELD).collect();
+        }
+    }
+
+    /// The working set's Cholesky factor, after rows join and leave, is that of its rows'
+    /// `A P^-1 A'` computed from them directly; a row that depends on the set's does not join.
+    #[test]
+    fn the_working_set_keeps_the_factor_of_its_rows() {
+        let (problem, model, trust) = subproblem();
+        let (n, dof) = (problem.n_timesteps(), problem.robot().dof());
+        let mut qp = Qp::new(&problem, 100);
+        qp.assemble_objective(&model, trust);
+        qp.newton_step().expect("P is positive definite");
+        let newton = qp.newton.as_mut().unwrap();
+        let mut working = Working::default();
+        // Rows of joints 0 and 1 on neighbouring knots and segments: they share waypoints.
+        for r in [112, 142, 574, 602, 116, 174, 576, 618] {
+            assert!(working.add(Guessed::new(&qp.limits[r].form, 0.1, r, newton, dof, n)), "row {r} does not join");
+        }
+        assert!(!working.add(Guessed::new(&qp.limits[142].form, 0.2, 142, newton, dof, n)), "a row already in the set joins it again");
+        for i in [3, 0, 5] {
+            working.remove(i);
+        }
+        let k = working.rows.len();
+        let direct = DMatrix::from_fn(k, k, |i, j| working.rows[i].dot(&working.rows[j].solved));
+        let factor = DMatrix::from_fn(k, k, |i, j| if j <= i { working.l[i][j] } else { 0.0 });
+        let gap = (&factor * factor.transpose() - &direct).amax();
+        assert!(gap < 1e-9 * direct.amax(), "L L' differs from A P^-1 A' by {gap}");
+        assert!((0..k).all(|i| working.l[i].len() == i + 1 && working.l[i][i] > 0.0));
     }
 
     /// A new subproblem takes the thread's spare solver, built with more sides of the position
