@@ -31,14 +31,17 @@
 //! subproblems, 108 reach Clarabel against 175. A guess fails where many rows change at once: a
 //! plan at its velocity limits over much of its path, with some 55 rows active, can cycle.
 //!
-//! A model with no hinges or norms whose guesses fail goes to a primal active-set method
-//! ([`Qp::active_set_step`]) on the same factorization before Clarabel: one row joins or leaves
-//! at a time, each step keeps every limit, and it cannot cycle as the guesses can. On the suite
-//! (`cargo bench --bench suite`, two runs beside two without it) the T = 20 p95 went from 6.0-6.2
-//! to 3.7-3.9 ms and the max from 12.2-12.5 to 6.0-6.1 ms, Clarabel's share of the time from 30
-//! to 6 %, the median and T = 100 the same; `benches/suite.py`'s problems without an obstacle
-//! from a p95 of 8.6 to 5.6 ms, the objectives as near the tight reference as before. Clarabel
-//! solves the rest: a model with hinges or norms whose guesses fail, and the long horizons'.
+//! A model with no norms whose guesses fail goes to a primal active-set method
+//! ([`Qp::active_set_step`]) on the same factorization, and on the rows the guesses built, before
+//! Clarabel: one row joins or leaves at a time, each step keeps every limit, and it cannot cycle
+//! as the guesses can. On the suite (`cargo bench --bench suite`, two runs beside two without it)
+//! the T = 20 p95 went from 6.0-6.2 to 3.7-3.9 ms and the max from 12.2-12.5 to 6.0-6.1 ms,
+//! Clarabel's share of the time from 30 to 6 %, the median and T = 100 the same;
+//! `benches/suite.py`'s problems without an obstacle from a p95 of 8.6 to 5.6 ms. Taking the
+//! hinges too (flat, at their kinks, or on their slopes, as the guesses do) took the whole
+//! T = 20 suite's p95 from 10.9-11.6 to 8.9-9.1 ms and its max from 30-31 to 25 ms (two runs
+//! each, interleaved), the objectives as near the tight reference as before. Clarabel solves the
+//! rest: a model with norms, a method that fails, and the long horizons'.
 //!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
@@ -242,6 +245,7 @@ enum Shape {
 
 /// A row of a guess, `a . delta <= b` (a limit row, or a hinge's argument at most zero): `a` over
 /// the free steps, sparse, and `P^-1 a`.
+#[derive(Clone)]
 struct Guessed {
     row: usize,
     form: Vec<(usize, f64)>,
@@ -250,9 +254,8 @@ struct Guessed {
 }
 
 impl Guessed {
-    /// The row `row` of `form . delta <= bound`, `form` over the trajectory's indices.
-    fn new(form: &[(usize, f64)], bound: f64, row: usize, newton: &mut Newton, dof: usize, n_timesteps: usize) -> Self {
-        let form: Vec<(usize, f64)> = form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect();
+    /// The row `row` of `form . delta <= bound`, `form` over the free steps.
+    fn new(form: Vec<(usize, f64)>, bound: f64, row: usize, newton: &mut Newton) -> Self {
         let mut solved = vec![0.0; newton.ldl.D.len()];
         form.iter().for_each(|&(col, c)| solved[col] += c);
         newton.solve(&mut solved);
@@ -262,6 +265,33 @@ impl Guessed {
     /// `a . v`.
     fn dot(&self, v: &[f64]) -> f64 {
         self.form.iter().map(|&(col, c)| c * v[col]).sum()
+    }
+}
+
+/// The rows of a subproblem as its guesses and its active-set method take them: each built once,
+/// its `P^-1 a` a triangular solve.
+struct Rows<'a> {
+    /// By id: each limit's row, then each hinge's at its kink.
+    built: &'a mut Vec<Option<Guessed>>,
+    newton: &'a mut Newton,
+    limits: &'a [LimitRow],
+    model: &'a ConvexModel,
+    x: &'a [f64],
+    dof: usize,
+}
+
+impl Rows<'_> {
+    /// The row `id`: a limit's (`a . delta <= ` its slack at `x`), or past the limits a hinge's
+    /// kink (`a . delta <= -c`).
+    fn get(&mut self, id: usize) -> Guessed {
+        let n = self.x.len() / self.dof;
+        let (limits, model, x, dof, newton) = (self.limits, self.model, self.x, self.dof, &mut *self.newton);
+        self.built[id]
+            .get_or_insert_with(|| match id.checked_sub(limits.len()) {
+                None => Guessed::new(free_form(dof, n, &limits[id].form), limits[id].slack(x), id, newton),
+                Some(h) => Guessed::new(free_form(dof, n, &model.hinges[h].entries), -model.hinges[h].constant, id, newton),
+            })
+            .clone()
     }
 }
 
@@ -393,8 +423,10 @@ pub(crate) struct Qp {
     settings: DefaultSettings<f64>,
     /// The factorization of `P` alone, for subproblems solved from a guess of their active rows.
     newton: Option<Newton>,
-    /// The subproblem's Newton step with that factorization, once computed.
+    /// The subproblem's Newton step with that factorization, once computed...
     unconstrained: Option<Vec<f64>>,
+    /// ...and the rows built with it ([`Rows`]).
+    rows: Vec<Option<Guessed>>,
     /// The limit rows active at the last subproblem's solution: the first guess for the next
     /// (without it, the T = 20 suite's median was 2.1-2.4 ms rather than 1.1-1.3).
     seed: Vec<usize>,
@@ -470,6 +502,7 @@ impl Qp {
             settings,
             newton: None,
             unconstrained: None,
+            rows: Vec::new(),
             seed: Vec::new(),
             deadline: None,
             clarabel_s: 0.0,
@@ -542,12 +575,13 @@ impl Qp {
         }
         let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
         let newton_step = self.newton_step()?;
-        let newton = self.newton.as_mut().expect("factored by newton_step");
-        let mut is_active = vec![false; self.limits.len()];
+        let n_limits = self.limits.len();
+        let mut source = Rows { built: &mut self.rows, newton: self.newton.as_mut().expect("factored by newton_step"), limits: &self.limits, model, x, dof };
+        let mut is_active = vec![false; n_limits];
         let mut active: Vec<Guessed> = Vec::new();
         for &r in &self.seed {
             is_active[r] = true;
-            active.push(Guessed::new(&self.limits[r].form, self.limits[r].slack(x), r, newton, dof, n));
+            active.push(source.get(r));
         }
         // A hinge is guessed flat, at its kink (`a . delta = -c`, a row whose multiplier is
         // between 0 and the hinge's weight, its subgradients), or sloped (its weight times `a` in
@@ -557,8 +591,7 @@ impl Qp {
         let mut step = vec![0.0; n * dof];
         for _ in 0..GUESSES {
             for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s != Shape::Flat) {
-                let hinge = &model.hinges[h];
-                hinge_rows[h].get_or_insert_with(|| Guessed::new(&hinge.entries, -hinge.constant, h, newton, dof, n));
+                hinge_rows[h].get_or_insert_with(|| source.get(n_limits + h));
             }
             let mut unconstrained = newton_step.clone();
             for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s == Shape::Sloped) {
@@ -629,7 +662,7 @@ impl Qp {
             }
             for (r, _) in broken {
                 is_active[r] = true;
-                active.push(Guessed::new(&self.limits[r].form, self.limits[r].slack(x), r, newton, dof, n));
+                active.push(source.get(r));
             }
         }
         None
@@ -656,34 +689,48 @@ impl Qp {
     }
 
     /// The subproblem's solution by a primal active-set method (Nocedal and Wright's Algorithm
-    /// 16.3), for a model with no hinges or norms and at most [`ACTIVE_SET_FREE`] free variables.
-    /// From the step zero, which keeps every limit, and a working set of the last solution's
-    /// active rows that are at their bounds at `x`, each iteration moves towards the minimizer
-    /// with the working rows at their bounds: a row that blocks the way joins the set; at the
-    /// minimizer, the row with the most negative multiplier leaves it; none negative is the KKT
-    /// conditions. The working rows' `A P^-1 A'` is kept as a Cholesky factor, updated by each
-    /// change. `None`, for Clarabel, after [`CHANGES`] changes, with more than [`WORKING`] rows,
-    /// or at a blocking row that depends on the set's.
+    /// 16.3, the hinges as pieces of the objective), for a model with no norms and at most
+    /// [`ACTIVE_SET_FREE`] free variables. It starts from the step zero, which keeps every limit,
+    /// with a working set of the last solution's active rows that are at their bounds at `x`, each
+    /// hinge flat or on its slope as its argument there is. Each iteration moves towards the
+    /// minimizer with the working rows at their bounds: a limit that blocks the way joins the set,
+    /// as does a hinge that reaches its kink. At the minimizer, the worst of the multipliers out of
+    /// their bounds (a limit's below zero, a kink's outside zero to its weight) leaves the set: the
+    /// hinge flat or on its slope as its multiplier says; none out of them is the KKT conditions.
+    /// The working rows' `A P^-1 A'` is kept as a Cholesky factor, updated by each change. `None`,
+    /// for Clarabel, after [`CHANGES`] changes, with more than [`WORKING`] rows, or at a row that
+    /// depends on the set's.
     fn active_set_step(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
         let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
-        if !model.hinges.is_empty() || !model.norms.is_empty() || n_free > ACTIVE_SET_FREE || self.seed.len() > WORKING {
+        if !model.norms.is_empty() || n_free > ACTIVE_SET_FREE || self.seed.len() > WORKING {
             return None;
         }
-        let unconstrained = self.newton_step()?;
-        let newton = self.newton.as_mut().expect("factored by newton_step");
+        let mut unconstrained = self.newton_step()?;
+        let mut rows = Rows { built: &mut self.rows, newton: self.newton.as_mut().expect("factored by newton_step"), limits: &self.limits, model, x, dof };
         let bounds: Vec<f64> = self.limits.iter().map(|row| row.slack(x)).collect();
         if bounds.iter().any(|&b| b < -HELD) {
             return None;
         }
-        let forms: Vec<Vec<(usize, f64)>> = self.limits.iter().map(|row| row.form.iter().filter_map(|&(i, c)| Some((column(dof, n, i)?, c))).collect()).collect();
-        let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
+        let n_limits = self.limits.len();
+        // The limits' rows (`a . delta <= bound`), then the hinges' arguments (`a . delta + c`),
+        // over trajectory indices: the fixed waypoints' entries take no part.
+        let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(|row| &row.form[..]).chain(model.hinges.iter().map(|h| &h.entries[..])).collect();
+        let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().filter_map(|&(i, c)| Some(c * v[column(dof, n, i)?])).sum::<f64>();
+        let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant > 0.0 { Shape::Sloped } else { Shape::Flat }).collect();
+        // A sloped hinge's weight times its row is in the gradient.
+        let slope = |u: &mut [f64], solved: &[f64], weight: f64| u.iter_mut().zip(solved).for_each(|(u, s)| *u -= weight * s);
+        for h in (0..shape.len()).filter(|&h| shape[h] == Shape::Sloped) {
+            slope(&mut unconstrained, &rows.get(n_limits + h).solved, model.hinges[h].weight);
+        }
         let mut working = Working::default();
-        let mut in_working = vec![false; self.limits.len()];
+        let mut in_working = vec![false; forms.len()];
         // Rows away from their bounds at the step zero would let a row dependent on them block.
         for &r in self.seed.iter().filter(|&&r| bounds[r] <= HELD) {
-            in_working[r] = working.add(Guessed::new(&self.limits[r].form, bounds[r], r, newton, dof, n));
+            in_working[r] = working.add(rows.get(r));
         }
         let mut delta = vec![0.0; n_free];
+        // `a . delta` and `a . direction` of every row out of the working set.
+        let (mut values, mut rates) = (vec![0.0; forms.len()], vec![0.0; forms.len()]);
         for _ in 0..CHANGES {
             let multipliers = working.multipliers(&unconstrained);
             let mut direction = unconstrained.clone();
@@ -693,30 +740,62 @@ impl Qp {
             direction.iter_mut().zip(&delta).for_each(|(p, d)| *p -= d);
             let (mut alpha, mut blocking) = (1.0, None);
             for (r, form) in forms.iter().enumerate().filter(|(r, _)| !in_working[*r]) {
-                let rate = dot(form, &direction);
-                if rate > 0.0 {
-                    let reach = (bounds[r] - dot(form, &delta)).max(0.0) / rate;
-                    if reach < alpha {
-                        (alpha, blocking) = (reach, Some(r));
-                    }
+                let (rate, value) = (dot(form, &direction), values[r]);
+                rates[r] = rate;
+                // How far each row may go: a limit to its bound, a flat hinge up to its kink, a
+                // sloped one down to it.
+                let reach = match r.checked_sub(n_limits).map(|h| (shape[h], model.hinges[h].constant)) {
+                    None if rate > 0.0 => (bounds[r] - value).max(0.0) / rate,
+                    Some((Shape::Flat, c)) if rate > 0.0 => (-c - value).max(0.0) / rate,
+                    Some((Shape::Sloped, c)) if rate < 0.0 => (value + c).max(0.0) / -rate,
+                    _ => continue,
+                };
+                if reach < alpha {
+                    (alpha, blocking) = (reach, Some(r));
                 }
             }
             delta.iter_mut().zip(&direction).for_each(|(d, p)| *d += alpha * p);
+            values.iter_mut().zip(&rates).zip(&in_working).filter(|(_, w)| !**w).for_each(|((v, p), _)| *v += alpha * p);
             if let Some(r) = blocking {
-                if working.rows.len() == WORKING || !working.add(Guessed::new(&self.limits[r].form, bounds[r], r, newton, dof, n)) {
+                let row = rows.get(r);
+                match r.checked_sub(n_limits) {
+                    None => {}
+                    Some(h) => {
+                        if shape[h] == Shape::Sloped {
+                            slope(&mut unconstrained, &row.solved, -model.hinges[h].weight);
+                        }
+                        shape[h] = Shape::Kink;
+                    }
+                }
+                if working.rows.len() == WORKING || !working.add(row) {
                     return None;
                 }
                 in_working[r] = true;
                 continue;
             }
-            let (worst, least) = multipliers.iter().enumerate().fold((0, 0.0), |(k, m), (i, &l)| if l < m { (i, l) } else { (k, m) });
-            if least >= -1e-12 * multipliers.amax() {
-                self.seed = working.rows.iter().zip(multipliers.iter()).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
+            // The multiplier furthest out of its bounds, by how far.
+            let excess = |(k, row): (usize, &Guessed)| -> (usize, f64) {
+                let lambda = multipliers[k];
+                let above = row.row.checked_sub(n_limits).map_or(f64::INFINITY, |h| model.hinges[h].weight);
+                (k, (-lambda).max(lambda - above))
+            };
+            let (worst, most) = working.rows.iter().enumerate().map(excess).fold((0, 0.0), |best, e| if e.1 > best.1 { e } else { best });
+            let scale = multipliers.amax().max(model.hinges.iter().map(|h| h.weight).fold(0.0, f64::max));
+            if most <= 1e-12 * scale {
+                self.seed = working.rows.iter().zip(multipliers.iter()).filter(|(g, l)| g.row < n_limits && **l > 0.0).map(|(g, _)| g.row).collect();
                 let mut step = vec![0.0; n * dof];
                 step[dof..dof + n_free].copy_from_slice(&delta);
                 return Some(step);
             }
-            in_working[working.rows[worst].row] = false;
+            let row = working.rows[worst].row;
+            if let Some(h) = row.checked_sub(n_limits) {
+                shape[h] = if multipliers[worst] > 0.0 { Shape::Sloped } else { Shape::Flat };
+                if shape[h] == Shape::Sloped {
+                    slope(&mut unconstrained, &working.rows[worst].solved, model.hinges[h].weight);
+                }
+            }
+            in_working[row] = false;
+            values[row] = dot(forms[row], &delta);
             working.remove(worst);
         }
         None
@@ -801,6 +880,8 @@ impl Qp {
         self.p.clear();
         self.q.clear();
         self.unconstrained = None;
+        self.rows.clear();
+        self.rows.resize(self.limits.len() + model.hinges.len(), None);
 
         // Objective: the banded Hessian's upper triangle over free waypoints, every entry the
         // terms can write kept (zero or not), so that the pattern stays the same between steps.
@@ -907,6 +988,11 @@ fn solve_semidefinite(mut s: DMatrix<f64>, mut r: DVector<f64>) -> DVector<f64> 
         r[j] = if kept[j] { (r[j] - (j + 1..k).map(|m| s[(m, j)] * r[m]).sum::<f64>()) / s[(j, j)] } else { 0.0 };
     }
     r
+}
+
+/// `form` (over trajectory indices) over the free steps alone.
+fn free_form(dof: usize, n_timesteps: usize, form: &[(usize, f64)]) -> Vec<(usize, f64)> {
+    form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect()
 }
 
 /// Column of the step of trajectory index `i`, or `None` at the fixed waypoints.
@@ -1129,9 +1215,9 @@ mod tests {
         let mut working = Working::default();
         // Rows of joints 0 and 1 on neighbouring knots and segments: they share waypoints.
         for r in [112, 142, 574, 602, 116, 174, 576, 618] {
-            assert!(working.add(Guessed::new(&qp.limits[r].form, 0.1, r, newton, dof, n)), "row {r} does not join");
+            assert!(working.add(Guessed::new(free_form(dof, n, &qp.limits[r].form), 0.1, r, newton)), "row {r} does not join");
         }
-        assert!(!working.add(Guessed::new(&qp.limits[142].form, 0.2, 142, newton, dof, n)), "a row already in the set joins it again");
+        assert!(!working.add(Guessed::new(free_form(dof, n, &qp.limits[142].form), 0.2, 142, newton)), "a row already in the set joins it again");
         for i in [3, 0, 5] {
             working.remove(i);
         }
@@ -1174,49 +1260,56 @@ mod tests {
         }
     }
 
-    /// Hinges that a subproblem's step reaches are held at their kinks by a guess, as Clarabel
-    /// holds them, while their weights can; those whose weights cannot are taken on their slopes.
+    /// A model over the iiwa's 20 waypoints from 0 to 0.5 rad that pulls joint 0 of waypoint 8
+    /// up and joints 1 and 2 of waypoint 4 apart, past hinges of `weight` on how far they may go,
+    /// while a velocity limit binds at waypoint 12; and two hinges that stay flat: one far from
+    /// its kink, and one just short of it (first guessed at it) that the pull on waypoint 8 takes
+    /// away.
+    fn hinged_model(dof: usize, n: usize, weight: f64) -> ConvexModel {
+        let mut model = ConvexModel::new(dof, n);
+        for t in 1..n - 1 {
+            model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
+        }
+        model.add_linear(1.0, 8, (0..dof).map(|j| if j == 0 { -1.0 } else { 0.0 }));
+        model.add_linear(1.0, 4, (0..dof).map(|j| match j {
+            1 => -1.0,
+            2 => 1.0,
+            _ => 0.0,
+        }));
+        model.add_linear(1.0, 12, std::iter::repeat_n(1.0, dof));
+        model.add_hinge(Hinge { weight, constant: -0.05, entries: vec![(8 * dof, 1.0)] });
+        model.add_hinge(Hinge { weight, constant: -0.1, entries: vec![(4 * dof + 1, 1.0), (4 * dof + 2, -1.0)] });
+        model.add_hinge(Hinge { weight, constant: -1.0, entries: vec![(8 * dof + 3, 1.0)] });
+        model.add_hinge(Hinge { weight, constant: -0.5 * KINK_NEAR, entries: vec![(8 * dof, -1.0)] });
+        model
+    }
+
+    /// Hinges that a subproblem's step reaches are held at their kinks by a guess and by the
+    /// active-set method, as Clarabel holds them, while their weights can; those whose weights
+    /// cannot are taken on their slopes.
     #[test]
-    fn a_guess_holds_hinges_at_their_kinks() {
+    fn a_guess_and_the_active_set_method_hold_hinges_at_their_kinks() {
         let robot = Arc::new(Robot::iiwa14());
         let (n, dof, trust) = (20, robot.dof(), 0.3);
         let problem = Problem::new(robot.clone(), n, 0.1, vec![0.0; dof], vec![0.5; dof], Limits::of(&robot)).unwrap();
         let x = problem.straight_line();
-        let with_hinges = |weight: f64| {
-            let mut model = ConvexModel::new(dof, n);
-            for t in 1..n - 1 {
-                model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
-            }
-            // Pulls joint 0 of waypoint 8 up and joints 1 and 2 of waypoint 4 apart, past
-            // hinges on how far they may go; a velocity limit binds at waypoint 12.
-            model.add_linear(1.0, 8, (0..dof).map(|j| if j == 0 { -1.0 } else { 0.0 }));
-            model.add_linear(1.0, 4, (0..dof).map(|j| match j {
-                1 => -1.0,
-                2 => 1.0,
-                _ => 0.0,
-            }));
-            model.add_linear(1.0, 12, std::iter::repeat_n(1.0, dof));
-            model.add_hinge(Hinge { weight, constant: -0.05, entries: vec![(8 * dof, 1.0)] });
-            model.add_hinge(Hinge { weight, constant: -0.1, entries: vec![(4 * dof + 1, 1.0), (4 * dof + 2, -1.0)] });
-            // ...and two that stay flat: one far from its kink, and one just short of it
-            // (first guessed at it) that the pull on waypoint 8 takes away.
-            model.add_hinge(Hinge { weight, constant: -1.0, entries: vec![(8 * dof + 3, 1.0)] });
-            model.add_hinge(Hinge { weight, constant: -0.5 * KINK_NEAR, entries: vec![(8 * dof, -1.0)] });
-            model
-        };
         let mut qp = Qp::new(&problem, 100);
         qp.guard_all();
         (qp.settings.tol_gap_abs, qp.settings.tol_gap_rel, qp.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
-        // The guess's step for `model`, checked against Clarabel's.
+        // The guess's step for `model` and the active-set method's, checked against Clarabel's.
         let mut guessed_step = |model: &ConvexModel| {
             qp.assemble_objective(model, trust);
             let guessed = qp.guessed_step(model, &x).expect("a guess solves the subproblem");
+            qp.seed.clear();
+            let stepped = qp.active_set_step(model, &x).expect("the active-set method solves the subproblem");
             let solved = qp.solve_guarded(model, &x).expect("Clarabel solves the subproblem");
-            let gap = guessed.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            assert!(gap < 1e-6, "the steps differ by {gap}");
+            for other in [&guessed, &stepped] {
+                let gap = other.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                assert!(gap < 1e-6, "the steps differ by {gap}");
+            }
             guessed
         };
-        let model = with_hinges(10.0);
+        let model = hinged_model(dof, n, 10.0);
         let guessed = guessed_step(&model);
         for h in &model.hinges[..2] {
             let argument = h.argument(&guessed);
@@ -1224,7 +1317,7 @@ mod tests {
         }
         assert!(model.hinges[3].argument(&guessed) < -1e-3, "the hinge just short of its kink is left flat");
         // Too weak to hold them, the hinges are pulled past their kinks, onto their slopes.
-        let weak = with_hinges(0.1);
+        let weak = hinged_model(dof, n, 0.1);
         let guessed = guessed_step(&weak);
         for h in &weak.hinges[..2] {
             let argument = h.argument(&guessed);
