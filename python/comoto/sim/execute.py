@@ -133,7 +133,7 @@ class Simulation:
         self.data.qpos[self._qadr] = q0
         self._k = 0  # physics steps taken
         self._fraction = 1.0
-        self._records = {"positions": [], "velocities": [], "commanded": [], "tool": [], "torque_ratio": []}
+        self._records = {"positions": [], "velocities": [], "commanded": [], "tool": [], "torque": []}
         self.contacts = []
 
     @property
@@ -181,7 +181,7 @@ class Simulation:
             mujoco.mj_fullM(model, data, self._mass)
             torque = self._mass[robot_dofs] @ (qdd_ref + KP * (q_ref - q) + KD * (qd_ref - qd)) + data.qfrc_bias[self._dadr]
             data.ctrl[self._actuators] = torque
-            self._records["torque_ratio"].append(float(np.max(np.abs(torque) / self._effort)))
+            self._records["torque"].append(torque)
             mujoco.mj_step2(model, data)
             self._k += 1
         return progress
@@ -202,7 +202,7 @@ class Simulation:
         times = self.t0 + np.arange(len(records["positions"])) * TIMESTEP
         tool_ref = np.array([self.robot.fk(q, self._tip)[:3, 3] for q in records["commanded"]])
         return Execution(times, records["positions"], records["velocities"], records["commanded"], np.linalg.norm(records["tool"] - tool_ref, axis=1),
-                         records["torque_ratio"], tuple(self.contacts), tuple(self.robot.joint_names), metrics.settling_time(times, records["positions"], goal))
+                         np.max(np.abs(records["torque"]) / self._effort, axis=1), tuple(self.contacts), tuple(self.robot.joint_names), metrics.settling_time(times, records["positions"], goal))
 
 
 def execute(robot, trajectory, person=None, person_hz=100.0, duration=None, speed=None):
