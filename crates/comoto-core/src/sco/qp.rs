@@ -595,8 +595,7 @@ impl Qp {
             }
             let mut unconstrained = newton_step.clone();
             for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s == Shape::Sloped) {
-                let (weight, solved) = (model.hinges[h].weight, &hinge_rows[h].as_ref().expect("built above").solved);
-                unconstrained.iter_mut().zip(solved).for_each(|(u, s)| *u -= weight * s);
+                subtract_scaled(&mut unconstrained, model.hinges[h].weight, &hinge_rows[h].as_ref().expect("built above").solved);
             }
             let kinked: Vec<usize> = (0..shape.len()).filter(|&h| shape[h] == Shape::Kink).collect();
             let rows: Vec<&Guessed> = active.iter().chain(kinked.iter().filter_map(|&h| hinge_rows[h].as_ref())).collect();
@@ -605,10 +604,7 @@ impl Qp {
             let residual = DVector::from_fn(k, |i, _| rows[i].dot(&unconstrained) - rows[i].bound);
             let multipliers = solve_semidefinite(schur, residual);
             let free = &mut step[dof..dof + n_free];
-            free.copy_from_slice(&unconstrained);
-            for (lambda, row) in multipliers.iter().zip(&rows) {
-                free.iter_mut().zip(&row.solved).for_each(|(d, s)| *d -= lambda * s);
-            }
+            free.copy_from_slice(&at_bounds(&unconstrained, &multipliers, rows.iter().copied()));
             // A dependent row left out holds only if it is consistent with the others.
             let consistent = rows.iter().all(|g| g.dot(free) - g.bound <= HELD);
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
@@ -718,10 +714,10 @@ impl Qp {
         let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().filter_map(|&(i, c)| Some(c * v[column(dof, n, i)?])).sum::<f64>();
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant > 0.0 { Shape::Sloped } else { Shape::Flat }).collect();
         // A sloped hinge's weight times its row is in the gradient.
-        let slope = |u: &mut [f64], solved: &[f64], weight: f64| u.iter_mut().zip(solved).for_each(|(u, s)| *u -= weight * s);
         for h in (0..shape.len()).filter(|&h| shape[h] == Shape::Sloped) {
-            slope(&mut unconstrained, &rows.get(n_limits + h).solved, model.hinges[h].weight);
+            subtract_scaled(&mut unconstrained, model.hinges[h].weight, &rows.get(n_limits + h).solved);
         }
+        let heaviest = model.hinges.iter().map(|h| h.weight).fold(0.0, f64::max);
         let mut working = Working::default();
         let mut in_working = vec![false; forms.len()];
         // Rows away from their bounds at the step zero would let a row dependent on them block.
@@ -733,10 +729,7 @@ impl Qp {
         let (mut values, mut rates) = (vec![0.0; forms.len()], vec![0.0; forms.len()]);
         for _ in 0..CHANGES {
             let multipliers = working.multipliers(&unconstrained);
-            let mut direction = unconstrained.clone();
-            for (lambda, row) in multipliers.iter().zip(&working.rows) {
-                direction.iter_mut().zip(&row.solved).for_each(|(d, s)| *d -= lambda * s);
-            }
+            let mut direction = at_bounds(&unconstrained, &multipliers, &working.rows);
             direction.iter_mut().zip(&delta).for_each(|(p, d)| *p -= d);
             let (mut alpha, mut blocking) = (1.0, None);
             for (r, form) in forms.iter().enumerate().filter(|(r, _)| !in_working[*r]) {
@@ -762,7 +755,7 @@ impl Qp {
                     None => {}
                     Some(h) => {
                         if shape[h] == Shape::Sloped {
-                            slope(&mut unconstrained, &row.solved, -model.hinges[h].weight);
+                            subtract_scaled(&mut unconstrained, -model.hinges[h].weight, &row.solved);
                         }
                         shape[h] = Shape::Kink;
                     }
@@ -780,7 +773,7 @@ impl Qp {
                 (k, (-lambda).max(lambda - above))
             };
             let (worst, most) = working.rows.iter().enumerate().map(excess).fold((0, 0.0), |best, e| if e.1 > best.1 { e } else { best });
-            let scale = multipliers.amax().max(model.hinges.iter().map(|h| h.weight).fold(0.0, f64::max));
+            let scale = multipliers.amax().max(heaviest);
             if most <= 1e-12 * scale {
                 self.seed = working.rows.iter().zip(multipliers.iter()).filter(|(g, l)| g.row < n_limits && **l > 0.0).map(|(g, _)| g.row).collect();
                 let mut step = vec![0.0; n * dof];
@@ -791,7 +784,7 @@ impl Qp {
             if let Some(h) = row.checked_sub(n_limits) {
                 shape[h] = if multipliers[worst] > 0.0 { Shape::Sloped } else { Shape::Flat };
                 if shape[h] == Shape::Sloped {
-                    slope(&mut unconstrained, &working.rows[worst].solved, model.hinges[h].weight);
+                    subtract_scaled(&mut unconstrained, model.hinges[h].weight, &working.rows[worst].solved);
                 }
             }
             in_working[row] = false;
@@ -988,6 +981,21 @@ fn solve_semidefinite(mut s: DMatrix<f64>, mut r: DVector<f64>) -> DVector<f64> 
         r[j] = if kept[j] { (r[j] - (j + 1..k).map(|m| s[(m, j)] * r[m]).sum::<f64>()) / s[(j, j)] } else { 0.0 };
     }
     r
+}
+
+/// `v -= factor * s`.
+fn subtract_scaled(v: &mut [f64], factor: f64, s: &[f64]) {
+    v.iter_mut().zip(s).for_each(|(v, s)| *v -= factor * s);
+}
+
+/// The minimizer of a subproblem's objective with `rows` at their bounds, from its minimizer
+/// `unconstrained` without them and their `multipliers`: `unconstrained - P^-1 A' lambda`.
+fn at_bounds<'a>(unconstrained: &[f64], multipliers: &DVector<f64>, rows: impl IntoIterator<Item = &'a Guessed>) -> Vec<f64> {
+    let mut point = unconstrained.to_vec();
+    for (lambda, row) in multipliers.iter().zip(rows) {
+        subtract_scaled(&mut point, *lambda, &row.solved);
+    }
+    point
 }
 
 /// `form` (over trajectory indices) over the free steps alone.
