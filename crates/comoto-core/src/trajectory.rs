@@ -1,8 +1,11 @@
 //! The kinematics of a whole trajectory, computed once per candidate and shared by every cost.
 
+use std::sync::OnceLock;
+
 use nalgebra::{Isometry3, Matrix3xX, Matrix6xX, Point3, Vector3};
 
 use crate::Robot;
+use crate::costs::Approaches;
 
 /// Points of the robot that costs and metrics look at: `(link index, offset in the link's frame)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +48,8 @@ pub struct TrajectoryState {
     /// Kinematics per waypoint.
     pub waypoints: Vec<Waypoint>,
     jacobian: Matrix6xX<f64>,
+    /// The closest approaches to the obstacles, once a collision term has looked for them.
+    pub(crate) approaches: OnceLock<Approaches>,
 }
 
 impl TrajectoryState {
@@ -58,12 +63,13 @@ impl TrajectoryState {
             ee: Vector3::zeros(),
             ee_jacobian: Matrix3xX::zeros(dof),
         };
-        Self { dof, x: vec![0.0; n_timesteps * dof], waypoints: vec![waypoint; n_timesteps], jacobian: Matrix6xX::zeros(dof) }
+        Self { dof, x: vec![0.0; n_timesteps * dof], waypoints: vec![waypoint; n_timesteps], jacobian: Matrix6xX::zeros(dof), approaches: OnceLock::new() }
     }
 
     /// Recomputes every waypoint's kinematics at `x` (already checked: finite, right length).
     pub fn update(&mut self, robot: &Robot, points: &RobotPoints, x: &[f64]) {
         self.x.copy_from_slice(x);
+        self.approaches.take();
         let jacobian = &mut self.jacobian;
         for (t, w) in self.waypoints.iter_mut().enumerate() {
             robot.fk_into(&x[t * self.dof..(t + 1) * self.dof], &mut w.frames);

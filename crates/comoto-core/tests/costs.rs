@@ -84,3 +84,30 @@ fn every_cost_model_matches_its_value_and_finite_differences() {
         assert!(clearance.value(&problem.state(&x).unwrap()) > 0.0, "the clearance hinges are active");
     }
 }
+
+#[test]
+fn collision_terms_sharing_a_state_each_see_their_own_obstacles() {
+    // A collision term keeps the approaches it finds in the state; another term's obstacles, and
+    // the same state moved to other joint values, must not take them.
+    let robot = Arc::new(Robot::iiwa14());
+    let mut rng = Rng::new(5);
+    let problem = Problem::new(robot.clone(), T, 0.1, rng.configuration(&robot), rng.configuration(&robot), Limits::of(&robot)).unwrap();
+    let box_ = Obstacle::new(Shape::Box { half_extents: Vector3::new(0.3, 0.3, 0.3) }, Isometry3::translation(0.5, 0.0, 0.5)).unwrap();
+    let ball = Obstacle::new(Shape::Sphere { radius: 0.4 }, Isometry3::translation(0.0, 0.3, 0.9)).unwrap();
+    let terms = [Collision::new(robot.clone(), vec![box_], 0.05, 2), Collision::new(robot.clone(), vec![ball], 0.05, 2)];
+    let (x, y) = (random_trajectory(&robot, &mut rng), random_trajectory(&robot, &mut rng));
+    let mut shared = problem.state(&x).unwrap();
+    for at in [&x, &y] {
+        shared.update(&robot, problem.points(), at);
+        let values: Vec<f64> = terms.iter().map(|term| term.value(&shared)).collect();
+        for (term, value) in terms.iter().zip(&values) {
+            let alone = problem.state(at).unwrap();
+            assert_eq!(*value, term.value(&alone), "a term's value on a shared state");
+            let (mut kept, mut fresh) = (ConvexModel::new(robot.dof(), T), ConvexModel::new(robot.dof(), T));
+            term.convexify(&shared, 1.0, &mut kept);
+            term.convexify(&alone, 1.0, &mut fresh);
+            assert_eq!(kept.gradient_at_zero(), fresh.gradient_at_zero(), "a term's model on a shared state");
+        }
+        assert!(values.iter().all(|&v| v > 0.0) && values[0] != values[1], "both terms active, and apart: {values:?}");
+    }
+}

@@ -7,8 +7,13 @@
 //! Jacobian, split between the segment's two waypoints by the interpolation fraction. Pairs more
 //! than [`ACTIVATION_M`] beyond the margin (by their bounding spheres, then exactly) are left out of
 //! the model, as TrajOpt ignores contacts beyond its buffer.
+//!
+//! The closest approaches found to evaluate a trajectory are kept with its kinematics
+//! ([`TrajectoryState`]), gradients and all, so that the model built at it once the optimizer
+//! accepts it needs no distance query of its own.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::Isometry3;
 
@@ -28,6 +33,8 @@ const REFINEMENTS: i32 = 3;
 /// The collision term.
 #[derive(Debug, Clone)]
 pub struct Collision {
+    /// Tells this term's approaches kept in a state from another's (a clone's are the same).
+    id: u64,
     robot: Arc<Robot>,
     obstacles: Vec<Obstacle>,
     links: Vec<usize>,
@@ -35,8 +42,17 @@ pub struct Collision {
     substeps: usize,
 }
 
+/// The closest approaches of one trajectory to the obstacles of one term: each segment with the
+/// link-obstacle pairs that come within reach on it.
+#[derive(Debug, Clone)]
+pub(crate) struct Approaches {
+    term: u64,
+    closest: Vec<(usize, Closest)>,
+}
+
 /// The closest approach of one link-obstacle pair on one segment: at fraction `alpha` of the way
 /// from waypoint `t` to the next.
+#[derive(Debug, Clone)]
 struct Closest {
     alpha: f64,
     distance: f64,
@@ -47,13 +63,28 @@ impl Collision {
     /// The term for `obstacles` with safety margin `d_safe` (m) and `substeps` checks between
     /// consecutive waypoints.
     pub fn new(robot: Arc<Robot>, obstacles: Vec<Obstacle>, d_safe: f64, substeps: usize) -> Self {
+        static TERMS: AtomicU64 = AtomicU64::new(0);
         let links = (0..robot.links().len()).filter(|&l| !robot.links()[l].colliders.is_empty()).collect();
-        Self { robot, obstacles, links, d_safe, substeps }
+        Self { id: TERMS.fetch_add(1, Ordering::Relaxed), robot, obstacles, links, d_safe, substeps }
+    }
+
+    /// Calls `f` with the closest approaches of `state`, found once per state: pairs within
+    /// [`ACTIVATION_M`] of the margin, with their distances' gradients.
+    fn with_approaches<R>(&self, state: &TrajectoryState, f: impl FnOnce(&[(usize, Closest)]) -> R) -> R {
+        let find = || {
+            let mut closest = Vec::new();
+            self.for_each_closest(state, ACTIVATION_M, |t, c| closest.push((t, c)));
+            Approaches { term: self.id, closest }
+        };
+        match state.approaches.get_or_init(find) {
+            kept if kept.term == self.id => f(&kept.closest),
+            _ => f(&find().closest),
+        }
     }
 
     /// Calls `f(t, closest)` for every segment `t` and every link-obstacle pair that comes within
-    /// `reach` of the margin on it; with `gradient`, the distance's joint gradient is filled in.
-    fn for_each_closest(&self, state: &TrajectoryState, reach: f64, gradient: bool, mut f: impl FnMut(usize, &Closest)) {
+    /// `reach` of the margin on it.
+    fn for_each_closest(&self, state: &TrajectoryState, reach: f64, mut f: impl FnMut(usize, Closest)) {
         let n = state.n_timesteps();
         let mut frames = vec![Isometry3::identity(); self.robot.links().len()];
         let mut q = vec![0.0; state.dof()];
@@ -66,7 +97,7 @@ impl Collision {
             for s in 0..=substeps {
                 let frames = self.frames_at(state, t, s as f64 * spacing, &mut q, &mut frames);
                 for (k, &(link, obstacle)) in pairs.iter().enumerate() {
-                    self.improve(frames, link, obstacle, self.d_safe + reach, gradient, s as f64 * spacing, &mut closest[k]);
+                    self.improve(frames, link, obstacle, self.d_safe + reach, s as f64 * spacing, &mut closest[k]);
                 }
             }
             // The closest approach usually falls between samples: halve the spacing around it a
@@ -78,12 +109,12 @@ impl Collision {
                         let step = spacing / f64::from(1 << level);
                         for alpha in [centre - step, centre + step].into_iter().filter(|a| (0.0..1.0).contains(a)) {
                             let frames = self.frames_at(state, t, alpha, &mut q, &mut frames);
-                            self.improve(frames, link, obstacle, f64::INFINITY, gradient, alpha, &mut closest[k]);
+                            self.improve(frames, link, obstacle, f64::INFINITY, alpha, &mut closest[k]);
                         }
                     }
                 }
             }
-            for c in closest.iter().flatten() {
+            for c in closest.iter_mut().filter_map(Option::take) {
                 f(t, c);
             }
         }
@@ -101,10 +132,9 @@ impl Collision {
         buffer
     }
 
-    /// Replaces `closest` by the pair's distance in `frames` if it is closer, or, with no closest
-    /// approach yet, within `ceiling`.
-    #[allow(clippy::too_many_arguments)]
-    fn improve(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle, ceiling: f64, gradient: bool, alpha: f64, closest: &mut Option<Closest>) {
+    /// Replaces `closest` by the pair's distance in `frames` and its gradient if it is closer, or,
+    /// with no closest approach yet, within `ceiling`.
+    fn improve(&self, frames: &[Isometry3<f64>], link: usize, obstacle: &Obstacle, ceiling: f64, alpha: f64, closest: &mut Option<Closest>) {
         let bound = closest.as_ref().map_or(ceiling, |c| c.distance);
         if self.robot.distance_lower_bound(frames, link, obstacle).is_none_or(|lb| lb > bound) {
             return;
@@ -115,11 +145,9 @@ impl Collision {
             return;
         };
         let dof = self.robot.dof();
-        let c = closest.get_or_insert_with(|| Closest { alpha, distance: sd.distance, gradient: vec![0.0; if gradient { dof } else { 0 }] });
+        let c = closest.get_or_insert_with(|| Closest { alpha, distance: sd.distance, gradient: vec![0.0; dof] });
         (c.alpha, c.distance) = (alpha, sd.distance);
-        if gradient {
-            self.robot.distance_gradient_into(frames, link, &sd, &mut c.gradient);
-        }
+        self.robot.distance_gradient_into(frames, link, &sd, &mut c.gradient);
     }
 }
 
@@ -129,22 +157,22 @@ impl Cost for Collision {
     }
 
     fn value(&self, state: &TrajectoryState) -> f64 {
-        let mut total = 0.0;
         // Pairs just beyond the margin at every sample may still cross it between samples.
-        self.for_each_closest(state, ACTIVATION_M, false, |_, c| total += (self.d_safe - c.distance).max(0.0));
-        total
+        self.with_approaches(state, |approaches| approaches.iter().map(|(_, c)| (self.d_safe - c.distance).max(0.0)).sum())
     }
 
     fn convexify(&self, state: &TrajectoryState, weight: f64, model: &mut ConvexModel) {
         let (dof, n) = (state.dof(), state.n_timesteps());
-        self.for_each_closest(state, ACTIVATION_M, true, |t, c| {
-            let mut entries = Vec::with_capacity(2 * dof);
-            for (t, share) in [(t, 1.0 - c.alpha), ((t + 1).min(n - 1), c.alpha)] {
-                if share > 0.0 {
-                    entries.extend(c.gradient.iter().enumerate().map(|(j, g)| (t * dof + j, -share * g)));
+        self.with_approaches(state, |approaches| {
+            for &(t, ref c) in approaches {
+                let mut entries = Vec::with_capacity(2 * dof);
+                for (t, share) in [(t, 1.0 - c.alpha), ((t + 1).min(n - 1), c.alpha)] {
+                    if share > 0.0 {
+                        entries.extend(c.gradient.iter().enumerate().map(|(j, g)| (t * dof + j, -share * g)));
+                    }
                 }
+                model.add_hinge(Hinge { weight, constant: self.d_safe - c.distance, entries });
             }
-            model.add_hinge(Hinge { weight, constant: self.d_safe - c.distance, entries });
         });
     }
 }

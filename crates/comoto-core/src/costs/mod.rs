@@ -17,6 +17,7 @@ mod visibility;
 
 pub use clearance::{Clearance, Limb};
 pub use collision::Collision;
+pub(crate) use collision::Approaches;
 pub use distance::Distance;
 pub use legibility::{Legibility, LegibilityMode};
 pub use model::{BANDWIDTH, ConvexModel, Hinge, Norm};
