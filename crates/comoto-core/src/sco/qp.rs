@@ -288,7 +288,7 @@ impl Rows<'_> {
         let (limits, model, x, dof, newton) = (self.limits, self.model, self.x, self.dof, &mut *self.newton);
         self.built[id]
             .get_or_insert_with(|| match id.checked_sub(limits.len()) {
-                None => Guessed::new(free_form(dof, n, &limits[id].form), limits[id].slack(x), id, newton),
+                None => Guessed::new(limits[id].free.clone(), limits[id].slack(x), id, newton),
                 Some(h) => Guessed::new(free_form(dof, n, &model.hinges[h].entries), -model.hinges[h].constant, id, newton),
             })
             .clone()
@@ -392,6 +392,8 @@ const RATES: usize = usize::MAX;
 /// indices, fixed waypoints included).
 struct LimitRow {
     form: Vec<(usize, f64)>,
+    /// `form` over the free steps alone.
+    free: Vec<(usize, f64)>,
     offset: f64,
     bound: f64,
     /// The rows guarded together: one side of the position limits of one knot's joint (twice its
@@ -600,7 +602,8 @@ impl Qp {
             let kinked: Vec<usize> = (0..shape.len()).filter(|&h| shape[h] == Shape::Kink).collect();
             let rows: Vec<&Guessed> = active.iter().chain(kinked.iter().filter_map(|&h| hinge_rows[h].as_ref())).collect();
             let k = rows.len();
-            let schur = DMatrix::from_fn(k, k, |i, j| rows[i].dot(&rows[j].solved));
+            // `solve_semidefinite` reads the lower triangle alone.
+            let schur = DMatrix::from_fn(k, k, |i, j| if j <= i { rows[i].dot(&rows[j].solved) } else { 0.0 });
             let residual = DVector::from_fn(k, |i, _| rows[i].dot(&unconstrained) - rows[i].bound);
             let multipliers = solve_semidefinite(schur, residual);
             let free = &mut step[dof..dof + n_free];
@@ -710,8 +713,9 @@ impl Qp {
         let n_limits = self.limits.len();
         // The limits' rows (`a . delta <= bound`), then the hinges' arguments (`a . delta + c`),
         // over trajectory indices: the fixed waypoints' entries take no part.
-        let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(|row| &row.form[..]).chain(model.hinges.iter().map(|h| &h.entries[..])).collect();
-        let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().filter_map(|&(i, c)| Some(c * v[column(dof, n, i)?])).sum::<f64>();
+        let hinge_forms: Vec<Vec<(usize, f64)>> = model.hinges.iter().map(|h| free_form(dof, n, &h.entries)).collect();
+        let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(|row| &row.free[..]).chain(hinge_forms.iter().map(|f| &f[..])).collect();
+        let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant > 0.0 { Shape::Sloped } else { Shape::Flat }).collect();
         // A sloped hinge's weight times its row is in the gradient.
         for h in (0..shape.len()).filter(|&h| shape[h] == Shape::Sloped) {
@@ -916,10 +920,8 @@ impl Qp {
         self.cones.clear();
         let mut row = 0;
         for limit in self.limits.iter().filter(|row| row.group == RATES || self.guarded[row.group]) {
-            for &(i, coefficient) in &limit.form {
-                if let Some(c) = column(dof, n, i) {
-                    self.a.push(row, c, coefficient);
-                }
+            for &(c, coefficient) in &limit.free {
+                self.a.push(row, c, coefficient);
             }
             self.b.push(limit.slack(x));
             row += 1;
@@ -955,9 +957,9 @@ impl Qp {
     }
 }
 
-/// Solves `S l = r` for `S` positive semidefinite by a Cholesky factorization that leaves out each
-/// row whose pivot is below 1e-9 of its diagonal (a row that depends on earlier ones), with its
-/// unknown at zero.
+/// Solves `S l = r` for `S` positive semidefinite, given by its lower triangle, by a Cholesky
+/// factorization that leaves out each row whose pivot is below 1e-9 of its diagonal (a row that
+/// depends on earlier ones), with its unknown at zero.
 fn solve_semidefinite(mut s: DMatrix<f64>, mut r: DVector<f64>) -> DVector<f64> {
     let k = r.len();
     let mut kept = vec![true; k];
@@ -1043,7 +1045,8 @@ fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
         for (side, (sign, bound)) in [(1.0, upper), (-1.0, -lower)].into_iter().enumerate() {
             if bound.is_finite() {
                 let group = knot.map_or(RATES, |k| 2 * k + side);
-                rows.push(LimitRow { form: form.iter().map(|&(i, c)| (i, sign * c)).collect(), offset: sign * offset, bound, group });
+                let form: Vec<(usize, f64)> = form.iter().map(|&(i, c)| (i, sign * c)).collect();
+                rows.push(LimitRow { free: free_form(dof, n, &form), form, offset: sign * offset, bound, group });
             }
         }
     };
@@ -1215,7 +1218,6 @@ mod tests {
     #[test]
     fn the_working_set_keeps_the_factor_of_its_rows() {
         let (problem, model, trust) = subproblem();
-        let (n, dof) = (problem.n_timesteps(), problem.robot().dof());
         let mut qp = Qp::new(&problem, 100);
         qp.assemble_objective(&model, trust);
         qp.newton_step().expect("P is positive definite");
@@ -1223,9 +1225,9 @@ mod tests {
         let mut working = Working::default();
         // Rows of joints 0 and 1 on neighbouring knots and segments: they share waypoints.
         for r in [112, 142, 574, 602, 116, 174, 576, 618] {
-            assert!(working.add(Guessed::new(free_form(dof, n, &qp.limits[r].form), 0.1, r, newton)), "row {r} does not join");
+            assert!(working.add(Guessed::new(qp.limits[r].free.clone(), 0.1, r, newton)), "row {r} does not join");
         }
-        assert!(!working.add(Guessed::new(free_form(dof, n, &qp.limits[142].form), 0.2, 142, newton)), "a row already in the set joins it again");
+        assert!(!working.add(Guessed::new(qp.limits[142].free.clone(), 0.2, 142, newton)), "a row already in the set joins it again");
         for i in [3, 0, 5] {
             working.remove(i);
         }
