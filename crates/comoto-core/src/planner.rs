@@ -42,6 +42,17 @@ pub const COARSE_TIMESTEPS: usize = 20;
 /// problem 15 % slower (max 162 -> 183-187 ms). 1e-4 did about as well; 1e-5 and 1e-2 worse.
 const COARSE_IMPROVE_FRAC: f64 = 3e-4;
 
+/// The fine solve that starts from a converged coarse plan ends after an accepted step that holds
+/// every constraint and improves the merit by less than this many times the planner's fraction
+/// (TrajOpt's 1e-3): its first step adapts the coarse optimum to the finer waypoints, and the
+/// subproblem after one that gained under 1 % only confirmed convergence, at Clarabel's 8 ms. On
+/// `benches/suite.py`'s 20 T = 100 problems, 18 took one or two subproblems fewer to the same
+/// objectives (mean 0.0076 % and at most 0.18 % above the tight reference, as before; median 29-33
+/// -> 17-20 ms); `cargo bench --bench suite`, two runs beside two: T = 100 median 24.9-27.9 ->
+/// 14.7-15.8 ms, p95 32.5-34.9 -> 22.8-25.6 ms. For every solve, 10x took 30 % of the T = 20
+/// problems, which start from their nominal, more than 0.5 % above the reference.
+const FINE_IMPROVE_FACTOR: f64 = 10.0;
+
 /// Weights of the CoMOTO objective; `None` leaves a term out.
 ///
 /// The defaults are the CoMOTO authors' (distance 2000, visibility 1.5, legibility 2000,
@@ -333,6 +344,7 @@ impl Planner {
         let mut settings = self.settings.sco.clone();
         if let Some((coarse, Some(_))) = &coarse {
             settings.initial_merit_error_coeff = coarse.merit_coeff / settings.merit_coeff_increase_ratio;
+            settings.accepted_improve_frac = Some(FINE_IMPROVE_FACTOR * settings.min_approx_improve_frac);
         }
         if let Some(limit) = &mut settings.time_limit_s {
             *limit = (*limit - started.elapsed().as_secs_f64()).max(f64::MIN_POSITIVE);

@@ -259,6 +259,30 @@ fn a_round_goes_on_while_its_step_would_take_the_violation_away() {
     }
 }
 
+#[test]
+fn an_accepted_step_that_gains_little_ends_the_solve_once_the_constraints_hold() {
+    // Every accepted step gains less than the whole merit: a fraction of 1 ends a solve at its
+    // first accepted step, where the default rules go on.
+    let robot = iiwa();
+    let pull = || Box::new(Pull(vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    let mut free = Problem::new(robot.clone(), 10, 0.1, vec![0.0; 7], vec![0.0; 7], Limits::positions_of(&robot)).unwrap();
+    free.add_cost(1e3, pull()).unwrap();
+    let loose = ScoSettings { accepted_improve_frac: Some(1.0), ..Default::default() };
+    let (first, patient) = (solve(&free, None, &loose).unwrap(), solve(&free, None, &ScoSettings::default()).unwrap());
+    assert_eq!((first.status, first.iterations), (ScoStatus::Converged, 1));
+    assert!(patient.iterations > 1 && patient.objective < first.objective, "{} iterations to {}", patient.iterations, patient.objective);
+    // From a1 at 0.8, past the constraint's 0.5, a step that leaves it broken is judged by the
+    // default rules: the round goes on to hold it, and the penalty rises no more than by them.
+    let mut held = Problem::new(robot.clone(), 10, 0.1, vec![0.0; 7], vec![0.0; 7], Limits::positions_of(&robot)).unwrap();
+    held.add_cost(1e3, pull()).unwrap();
+    held.add_constraint(Box::new(Within(0.5)));
+    let past: Vec<f64> = (0..70).map(|i| if i % 7 == 0 && (1..9).contains(&(i / 7)) { 0.8 } else { 0.0 }).collect();
+    let (result, by_default) = (solve(&held, Some(&past), &loose).unwrap(), solve(&held, Some(&past), &ScoSettings::default()).unwrap());
+    assert_eq!(result.status, ScoStatus::Converged);
+    assert!(result.iterations > 1 && result.merit_coeff <= by_default.merit_coeff, "{} iterations, penalty {} against {}", result.iterations, result.merit_coeff, by_default.merit_coeff);
+    assert!(ScoSettings { accepted_improve_frac: Some(-1.0), ..Default::default() }.validate().unwrap_err().to_string().starts_with("accepted_improve_frac"));
+}
+
 /// The squared velocity cost, undefined (NaN) wherever joint 0 goes above `ceiling`.
 struct UndefinedAbove(f64);
 

@@ -49,6 +49,10 @@ pub struct ScoSettings {
     pub min_approx_improve: f64,
     /// ...or less than this fraction of the merit.
     pub min_approx_improve_frac: f64,
+    /// An accepted step that holds every constraint ends the solve when it improved the merit by
+    /// less than this fraction of it; `min_approx_improve_frac` when `None`. Looser for a solve
+    /// that starts near its optimum, where the next step would gain less still.
+    pub accepted_improve_frac: Option<f64>,
     /// A step is accepted when the true improvement is at least this fraction of the model's.
     pub improve_ratio_threshold: f64,
     /// Initial penalty coefficient of constraint terms (at least a hundredth of the objective at
@@ -77,6 +81,7 @@ impl Default for ScoSettings {
             min_trust_box_size: 1e-4,
             min_approx_improve: 1e-4,
             min_approx_improve_frac: 1e-3,
+            accepted_improve_frac: None,
             improve_ratio_threshold: 0.2,
             initial_merit_error_coeff: 20.0,
             merit_coeff_increase_ratio: 10.0,
@@ -111,6 +116,7 @@ impl ScoSettings {
             ("improve_ratio_threshold", self.improve_ratio_threshold > 0.0 && self.improve_ratio_threshold < 1.0),
             ("min_approx_improve", self.min_approx_improve >= 0.0),
             ("min_approx_improve_frac", self.min_approx_improve_frac >= 0.0),
+            ("accepted_improve_frac", self.accepted_improve_frac.is_none_or(|f| f >= 0.0)),
             ("max_iter", self.max_iter > 0),
             ("qp_max_iter", self.qp_max_iter > 0),
         ];
@@ -402,7 +408,11 @@ pub fn solve(problem: &Problem, initial: Option<&[f64]>, settings: &ScoSettings)
                     // A step that improved the merit by less than the model must promise to
                     // converge ends the solve, as a function tolerance does: the next
                     // subproblem would only confirm it.
-                    converged = exact_improve < settings.min_approx_improve || exact_improve / merit.abs().max(1e-300) < settings.min_approx_improve_frac;
+                    let frac = match settings.accepted_improve_frac {
+                        Some(frac) if violation < settings.constraint_tolerance => frac,
+                        _ => settings.min_approx_improve_frac,
+                    };
+                    converged = exact_improve < settings.min_approx_improve || exact_improve / merit.abs().max(1e-300) < frac;
                     break;
                 }
             }
