@@ -712,7 +712,7 @@ impl Qp {
         }
         let n_limits = self.limits.len();
         // The limits' rows (`a . delta <= bound`), then the hinges' arguments (`a . delta + c`),
-        // over trajectory indices: the fixed waypoints' entries take no part.
+        // over the free steps.
         let hinge_forms: Vec<Vec<(usize, f64)>> = model.hinges.iter().map(|h| free_form(dof, n, &h.entries)).collect();
         let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(|row| &row.free[..]).chain(hinge_forms.iter().map(|f| &f[..])).collect();
         let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
