@@ -755,14 +755,11 @@ impl Qp {
             values.iter_mut().zip(&rates).zip(&in_working).filter(|(_, w)| !**w).for_each(|((v, p), _)| *v += alpha * p);
             if let Some(r) = blocking {
                 let row = rows.get(r);
-                match r.checked_sub(n_limits) {
-                    None => {}
-                    Some(h) => {
-                        if shape[h] == Shape::Sloped {
-                            subtract_scaled(&mut unconstrained, -model.hinges[h].weight, &row.solved);
-                        }
-                        shape[h] = Shape::Kink;
+                if let Some(h) = r.checked_sub(n_limits) {
+                    if shape[h] == Shape::Sloped {
+                        subtract_scaled(&mut unconstrained, -model.hinges[h].weight, &row.solved);
                     }
+                    shape[h] = Shape::Kink;
                 }
                 if working.rows.len() == WORKING || !working.add(row) {
                     return None;
