@@ -4,6 +4,7 @@
 //! trust region is proximal rather than TrajOpt's box (see the `qp` module): a few times faster,
 //! with the same acceptance, shrink and expand rules.
 
+mod band;
 mod qp;
 
 use std::time::{Duration, Instant};

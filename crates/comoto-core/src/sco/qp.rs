@@ -21,15 +21,16 @@
 //! Most subproblems never reach Clarabel: their solution is found from a guess of the limit rows
 //! active at it (those of the last subproblem's solution, then those the guess's step breaks) and
 //! of the hinges held at their kinks, checked by the KKT conditions, with one factorization of the
-//! objective's `P` and a few triangular solves ([`Qp::solve`]'s first step). On the suite
-//! (`cargo bench --bench suite`, two runs beside the build before) the T = 20 median went from 4.1
-//! to 1.2-1.6 ms and the p95 from 8.4-8.9 to 5.7-6.3 ms; the ticks after a tick from 0.96 to
-//! 0.48-0.51 ms; T = 100 the same (30-41 against 38-39 ms). Guessing the hinges too took the
-//! obstacle problems of `benches/suite.py` from a median of 7.3-7.6 to 5.8-5.9 ms, and taking
-//! those their weights cannot hold at their kinks on their slopes (a low penalty's constraint
-//! terms) its T = 20 p95 from 16.3-19.1 to 12.7-14.0 ms: of the obstacle problems' 390
-//! subproblems, 108 reach Clarabel against 175. A guess fails where many rows change at once: a
-//! plan at its velocity limits over much of its path, with some 55 rows active, can cycle.
+//! objective's `P` (in band storage, the `band` module) and a few triangular solves
+//! ([`Qp::solve`]'s first step). On the suite (`cargo bench --bench suite`, two runs beside the
+//! build before) the T = 20 median went from 4.1 to 1.2-1.6 ms and the p95 from 8.4-8.9 to 5.7-6.3
+//! ms; the ticks after a tick from 0.96 to 0.48-0.51 ms; T = 100 the same (30-41 against 38-39 ms).
+//! Guessing the hinges too took the obstacle problems of `benches/suite.py` from a median of
+//! 7.3-7.6 to 5.8-5.9 ms, and taking those their weights cannot hold at their kinks on their slopes
+//! (a low penalty's constraint terms) its T = 20 p95 from 16.3-19.1 to 12.7-14.0 ms: of the
+//! obstacle problems' 390 subproblems, 108 reach Clarabel against 175. A guess fails where many
+//! rows change at once: a plan at its velocity limits over much of its path, with some 55 rows
+//! active, can cycle.
 //!
 //! A model with no norms whose guesses fail goes to a primal active-set method
 //! ([`Qp::active_set_step`]) on the same factorization, and on the rows the guesses built, before
@@ -46,11 +47,10 @@
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
 //! keeps the last solver it built ([`SPARE`]) for the next subproblem of the same structure in
-//! the same solve, and its last factorization of an objective ([`SPARE_NEWTON`]) for any: a
-//! receding horizon's next step starts by updating its values. A solver is not kept from one
-//! solve to the next ([`drop_spare_solver`]): updated, it keeps the equilibration of the data
-//! it was built for, and its solutions differ from a new one's at its tolerance, so that a
-//! solve's answer would depend on what the thread solved before.
+//! the same solve. A solver is not kept from one solve to the next ([`drop_spare_solver`]):
+//! updated, it keeps the equilibration of the data it was built for, and its solutions differ
+//! from a new one's at its tolerance, so that a solve's answer would depend on what the thread
+//! solved before.
 //!
 //! Variables: the steps of the free waypoints (1..T-1; the start and goal are fixed), then one
 //! slack per hinge and one per norm. Rows, in cone order: the guarded position limits, the
@@ -58,13 +58,14 @@
 //! second-order cone `(s, c + J delta)` per norm.
 
 use std::cell::RefCell;
+use std::rc::Rc;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 use nalgebra::{DMatrix, DVector};
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+use super::band::BandCholesky;
 use crate::costs::{BANDWIDTH, ConvexModel};
 use crate::problem::Problem;
 use crate::spline;
@@ -178,14 +179,14 @@ const DEPENDENT: f64 = 1e-12;
 /// `A P^-1 A'`, row by row (`l[i]` holds row `i` up to its diagonal).
 #[derive(Default)]
 struct Working {
-    rows: Vec<Guessed>,
+    rows: Vec<Rc<Guessed>>,
     l: Vec<Vec<f64>>,
 }
 
 impl Working {
     /// Adds `row` unless it depends on the set's rows (its pivot below [`DEPENDENT`] of its
     /// diagonal).
-    fn add(&mut self, row: Guessed) -> bool {
+    fn add(&mut self, row: Rc<Guessed>) -> bool {
         let diagonal = row.dot(&row.solved);
         let mut new: Vec<f64> = self.rows.iter().map(|other| row.dot(&other.solved)).collect();
         for j in 0..new.len() {
@@ -243,9 +244,11 @@ enum Shape {
     Sloped,
 }
 
+/// A row to build: its id, its form over the free steps and its bound.
+type RowSpec = (usize, Vec<(usize, f64)>, f64);
+
 /// A row of a guess, `a . delta <= b` (a limit row, or a hinge's argument at most zero): `a` over
 /// the free steps, sparse, and `P^-1 a`.
-#[derive(Clone)]
 struct Guessed {
     row: usize,
     form: Vec<(usize, f64)>,
@@ -254,12 +257,19 @@ struct Guessed {
 }
 
 impl Guessed {
-    /// The row `row` of `form . delta <= bound`, `form` over the free steps.
-    fn new(form: Vec<(usize, f64)>, bound: f64, row: usize, newton: &mut Newton) -> Self {
-        let mut solved = vec![0.0; newton.ldl.D.len()];
-        form.iter().for_each(|&(col, c)| solved[col] += c);
-        newton.solve(&mut solved);
-        Self { row, form, bound, solved }
+    /// The rows `(row, form, bound)` of `form . delta <= bound`, each `form` over the free steps,
+    /// their `P^-1 a` solved together.
+    fn build(rows: Vec<RowSpec>, newton: &mut BandCholesky) -> Vec<Self> {
+        let mut solved: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|(_, form, _)| {
+                let mut a = vec![0.0; newton.dim()];
+                form.iter().for_each(|&(col, c)| a[col] += c);
+                a
+            })
+            .collect();
+        newton.solve_many(&mut solved);
+        rows.into_iter().zip(solved).map(|((row, form, bound), solved)| Self { row, form, bound, solved }).collect()
     }
 
     /// `a . v`.
@@ -269,11 +279,11 @@ impl Guessed {
 }
 
 /// The rows of a subproblem as its guesses and its active-set method take them: each built once,
-/// its `P^-1 a` a triangular solve.
+/// its `P^-1 a` a triangular solve, and shared.
 struct Rows<'a> {
     /// By id: each limit's row, then each hinge's at its kink.
-    built: &'a mut Vec<Option<Guessed>>,
-    newton: &'a mut Newton,
+    built: &'a mut Vec<Option<Rc<Guessed>>>,
+    newton: &'a mut BandCholesky,
     limits: &'a [LimitRow],
     model: &'a ConvexModel,
     x: &'a [f64],
@@ -281,47 +291,31 @@ struct Rows<'a> {
 }
 
 impl Rows<'_> {
-    /// The row `id`: a limit's (`a . delta <= ` its slack at `x`), or past the limits a hinge's
-    /// kink (`a . delta <= -c`).
-    fn get(&mut self, id: usize) -> Guessed {
+    /// Builds the rows `ids` that are not built yet, together: a limit's (`a . delta <= ` its
+    /// slack at `x`), or past the limits a hinge's kink (`a . delta <= -c`).
+    fn prepare(&mut self, ids: impl IntoIterator<Item = usize>) {
         let n = self.x.len() / self.dof;
-        let (limits, model, x, dof, newton) = (self.limits, self.model, self.x, self.dof, &mut *self.newton);
-        self.built[id]
-            .get_or_insert_with(|| match id.checked_sub(limits.len()) {
-                None => Guessed::new(limits[id].free.clone(), limits[id].slack(x), id, newton),
-                Some(h) => Guessed::new(free_form(dof, n, &model.hinges[h].entries), -model.hinges[h].constant, id, newton),
+        let (limits, model, x, dof) = (self.limits, self.model, self.x, self.dof);
+        let mut missing: Vec<usize> = ids.into_iter().filter(|&id| self.built[id].is_none()).collect();
+        missing.sort_unstable();
+        missing.dedup();
+        let rows = missing
+            .into_iter()
+            .map(|id| match id.checked_sub(limits.len()) {
+                None => (id, limits[id].free.clone(), limits[id].slack(x)),
+                Some(h) => (id, free_form(dof, n, &model.hinges[h].entries), -model.hinges[h].constant),
             })
-            .clone()
-    }
-}
-
-/// An LDL' factorization of a subproblem's `P` (Clarabel's QDLDL), kept while the pattern stays
-/// and refactored in place for each subproblem's values.
-struct Newton {
-    pattern: Pattern,
-    ldl: QDLDLFactorisation<f64>,
-    entries: Vec<usize>,
-}
-
-impl Newton {
-    fn new(pattern: Pattern) -> Option<Self> {
-        let settings = QDLDLSettingsBuilder::default().logical(true).regularize_enable(false).build().ok()?;
-        let ldl = QDLDLFactorisation::new(&pattern.matrix, Some(settings)).ok()?;
-        let entries = (0..pattern.matrix.nzval.len()).collect();
-        Some(Self { pattern, ldl, entries })
+            .collect();
+        for row in Guessed::build(rows, self.newton) {
+            let id = row.row;
+            self.built[id] = Some(Rc::new(row));
+        }
     }
 
-    /// Factors `P` given by its triplet values; `None` unless it is positive definite.
-    fn factor(&mut self, values: &[f64]) -> Option<()> {
-        self.pattern.scatter(values);
-        self.ldl.update_values(&self.entries, &self.pattern.matrix.nzval);
-        self.ldl.refactor().ok()?;
-        (self.ldl.positive_inertia() == self.ldl.D.len()).then_some(())
-    }
-
-    /// Solves `P d = rhs` in place with the last factorization.
-    fn solve(&mut self, rhs: &mut [f64]) {
-        self.ldl.solve(rhs);
+    /// The row `id` ([`Rows::prepare`]).
+    fn get(&mut self, id: usize) -> Rc<Guessed> {
+        self.prepare([id]);
+        self.built[id].clone().expect("prepared")
     }
 }
 
@@ -360,8 +354,6 @@ struct Built {
 thread_local! {
     /// The solver of this thread's last subproblem, for the next with the same structure.
     static SPARE: RefCell<Option<Built>> = const { RefCell::new(None) };
-    /// ...and its last factorization of a subproblem's objective.
-    static SPARE_NEWTON: RefCell<Option<Newton>> = const { RefCell::new(None) };
 }
 
 /// Drops this thread's spare solver: a solve starts with none.
@@ -424,11 +416,11 @@ pub(crate) struct Qp {
     solver: Option<DefaultSolver<f64>>,
     settings: DefaultSettings<f64>,
     /// The factorization of `P` alone, for subproblems solved from a guess of their active rows.
-    newton: Option<Newton>,
+    newton: BandCholesky,
     /// The subproblem's Newton step with that factorization, once computed...
     unconstrained: Option<Vec<f64>>,
     /// ...and the rows built with it ([`Rows`]).
-    rows: Vec<Option<Guessed>>,
+    rows: Vec<Option<Rc<Guessed>>>,
     /// The limit rows active at the last subproblem's solution: the first guess for the next
     /// (without it, the T = 20 suite's median was 2.1-2.4 ms rather than 1.1-1.3).
     seed: Vec<usize>,
@@ -447,9 +439,6 @@ impl Drop for Qp {
         if let (Some(patterns), Some(solver)) = (self.patterns.take(), self.solver.take()) {
             let built = Built { patterns, cones: std::mem::take(&mut self.cones), max_iter: self.settings.max_iter, solver, guarded: std::mem::take(&mut self.guarded) };
             SPARE.with(|spare| *spare.borrow_mut() = Some(built));
-        }
-        if let Some(newton) = self.newton.take() {
-            SPARE_NEWTON.with(|spare| *spare.borrow_mut() = Some(newton));
         }
     }
 }
@@ -502,7 +491,7 @@ impl Qp {
             patterns: None,
             solver: None,
             settings,
-            newton: None,
+            newton: BandCholesky::default(),
             unconstrained: None,
             rows: Vec::new(),
             seed: Vec::new(),
@@ -578,9 +567,10 @@ impl Qp {
         let (dof, n, n_free) = (self.dof, self.n_timesteps, self.n_free);
         let newton_step = self.newton_step()?;
         let n_limits = self.limits.len();
-        let mut source = Rows { built: &mut self.rows, newton: self.newton.as_mut().expect("factored by newton_step"), limits: &self.limits, model, x, dof };
+        let mut source = Rows { built: &mut self.rows, newton: &mut self.newton, limits: &self.limits, model, x, dof };
         let mut is_active = vec![false; n_limits];
-        let mut active: Vec<Guessed> = Vec::new();
+        let mut active: Vec<Rc<Guessed>> = Vec::new();
+        source.prepare(self.seed.iter().copied());
         for &r in &self.seed {
             is_active[r] = true;
             active.push(source.get(r));
@@ -589,9 +579,10 @@ impl Qp {
         // between 0 and the hinge's weight, its subgradients), or sloped (its weight times `a` in
         // the gradient, its argument positive).
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant >= -KINK_NEAR { Shape::Kink } else { Shape::Flat }).collect();
-        let mut hinge_rows: Vec<Option<Guessed>> = model.hinges.iter().map(|_| None).collect();
+        let mut hinge_rows: Vec<Option<Rc<Guessed>>> = model.hinges.iter().map(|_| None).collect();
         let mut step = vec![0.0; n * dof];
         for _ in 0..GUESSES {
+            source.prepare((0..shape.len()).filter(|&h| shape[h] != Shape::Flat).map(|h| n_limits + h));
             for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s != Shape::Flat) {
                 hinge_rows[h].get_or_insert_with(|| source.get(n_limits + h));
             }
@@ -600,7 +591,7 @@ impl Qp {
                 subtract_scaled(&mut unconstrained, model.hinges[h].weight, &hinge_rows[h].as_ref().expect("built above").solved);
             }
             let kinked: Vec<usize> = (0..shape.len()).filter(|&h| shape[h] == Shape::Kink).collect();
-            let rows: Vec<&Guessed> = active.iter().chain(kinked.iter().filter_map(|&h| hinge_rows[h].as_ref())).collect();
+            let rows: Vec<&Guessed> = active.iter().chain(kinked.iter().filter_map(|&h| hinge_rows[h].as_ref())).map(|g| &**g).collect();
             let k = rows.len();
             // `solve_semidefinite` reads the lower triangle alone.
             let schur = DMatrix::from_fn(k, k, |i, j| if j <= i { rows[i].dot(&rows[j].solved) } else { 0.0 });
@@ -614,14 +605,22 @@ impl Qp {
             // The worst broken row of each knot's joint: its control points on either side share
             // the knot's velocity, and rows for both at once can be dependent.
             let mut broken: Vec<(usize, f64)> = Vec::new();
+            let mut of_group = vec![usize::MAX; self.guarded.len()];
             for (r, row) in self.limits.iter().enumerate().filter(|(r, _)| !is_active[*r]) {
                 let slack = row.slack(&next);
                 if slack >= 0.0 {
                     continue;
                 }
-                match broken.iter_mut().find(|(b, _)| row.group != RATES && self.limits[*b].group == row.group) {
-                    Some(worst) if worst.1 > slack => *worst = (r, slack),
-                    Some(_) => {}
+                match of_group.get_mut(row.group) {
+                    Some(&mut b) if b != usize::MAX => {
+                        if broken[b].1 > slack {
+                            broken[b] = (r, slack);
+                        }
+                    }
+                    Some(b) => {
+                        *b = broken.len();
+                        broken.push((r, slack));
+                    }
                     None => broken.push((r, slack)),
                 }
             }
@@ -659,6 +658,7 @@ impl Qp {
             if active.len() + broken.len() > MAX_GUESSED {
                 return None;
             }
+            source.prepare(broken.iter().map(|&(r, _)| r));
             for (r, _) in broken {
                 is_active[r] = true;
                 active.push(source.get(r));
@@ -673,16 +673,14 @@ impl Qp {
         if let Some(step) = &self.unconstrained {
             return Some(step.clone());
         }
-        let n_free = self.n_free;
-        let fits = |newton: &Newton| newton.pattern.matches(n_free, &self.p.rows, &self.p.cols);
-        if !self.newton.as_ref().is_some_and(fits) {
-            let spare = SPARE_NEWTON.with(|spare| spare.borrow_mut().take()).filter(fits);
-            self.newton = spare.or_else(|| Newton::new(Pattern::new(n_free, n_free, &self.p.rows, &self.p.cols)));
-        }
-        let newton = self.newton.as_mut()?;
-        newton.factor(&self.p.values)?;
-        let mut step: Vec<f64> = self.q[..n_free].iter().map(|g| -g).collect();
-        newton.solve(&mut step);
+        let (dof, n_free) = (self.dof, self.n_free);
+        // Waypoint by waypoint, or joint by joint where no block couples two joints.
+        let waypoints = self.p.rows.iter().zip(&self.p.cols).any(|(r, c)| r % dof != c % dof);
+        let position = (0..n_free).map(|i| if waypoints { i } else { (i % dof) * (n_free / dof) + i / dof }).collect();
+        self.newton.factor(position, &self.p.rows, &self.p.cols, &self.p.values)?;
+        let mut step = vec![self.q[..n_free].iter().map(|g| -g).collect()];
+        self.newton.solve_many(&mut step);
+        let step = step.pop().expect("one solved");
         self.unconstrained = Some(step.clone());
         Some(step)
     }
@@ -705,7 +703,7 @@ impl Qp {
             return None;
         }
         let mut unconstrained = self.newton_step()?;
-        let mut rows = Rows { built: &mut self.rows, newton: self.newton.as_mut().expect("factored by newton_step"), limits: &self.limits, model, x, dof };
+        let mut rows = Rows { built: &mut self.rows, newton: &mut self.newton, limits: &self.limits, model, x, dof };
         let bounds: Vec<f64> = self.limits.iter().map(|row| row.slack(x)).collect();
         if bounds.iter().any(|&b| b < -HELD) {
             return None;
@@ -718,6 +716,7 @@ impl Qp {
         let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant > 0.0 { Shape::Sloped } else { Shape::Flat }).collect();
         // A sloped hinge's weight times its row is in the gradient.
+        rows.prepare((0..shape.len()).filter(|&h| shape[h] == Shape::Sloped).map(|h| n_limits + h).chain(self.seed.iter().copied().filter(|&r| bounds[r] <= HELD)));
         for h in (0..shape.len()).filter(|&h| shape[h] == Shape::Sloped) {
             subtract_scaled(&mut unconstrained, model.hinges[h].weight, &rows.get(n_limits + h).solved);
         }
@@ -733,7 +732,7 @@ impl Qp {
         let (mut values, mut rates) = (vec![0.0; forms.len()], vec![0.0; forms.len()]);
         for _ in 0..CHANGES {
             let multipliers = working.multipliers(&unconstrained);
-            let mut direction = at_bounds(&unconstrained, &multipliers, &working.rows);
+            let mut direction = at_bounds(&unconstrained, &multipliers, working.rows.iter().map(|g| &**g));
             direction.iter_mut().zip(&delta).for_each(|(p, d)| *p -= d);
             let (mut alpha, mut blocking) = (1.0, None);
             for (r, form) in forms.iter().enumerate().filter(|(r, _)| !in_working[*r]) {
@@ -768,7 +767,7 @@ impl Qp {
                 continue;
             }
             // The multiplier furthest out of its bounds, by how far.
-            let excess = |(k, row): (usize, &Guessed)| -> (usize, f64) {
+            let excess = |(k, row): (usize, &Rc<Guessed>)| -> (usize, f64) {
                 let lambda = multipliers[k];
                 let above = row.row.checked_sub(n_limits).map_or(f64::INFINITY, |h| model.hinges[h].weight);
                 (k, (-lambda).max(lambda - above))
@@ -1218,13 +1217,15 @@ mod tests {
         let mut qp = Qp::new(&problem, 100);
         qp.assemble_objective(&model, trust);
         qp.newton_step().expect("P is positive definite");
-        let newton = qp.newton.as_mut().unwrap();
+        let newton = &mut qp.newton;
         let mut working = Working::default();
         // Rows of joints 0 and 1 on neighbouring knots and segments: they share waypoints.
         for r in [112, 142, 574, 602, 116, 174, 576, 618] {
-            assert!(working.add(Guessed::new(qp.limits[r].free.clone(), 0.1, r, newton)), "row {r} does not join");
+            let row = Guessed::build(vec![(r, qp.limits[r].free.clone(), 0.1)], newton).pop().unwrap();
+            assert!(working.add(Rc::new(row)), "row {r} does not join");
         }
-        assert!(!working.add(Guessed::new(qp.limits[142].free.clone(), 0.2, 142, newton)), "a row already in the set joins it again");
+        let again = Guessed::build(vec![(142, qp.limits[142].free.clone(), 0.2)], newton).pop().unwrap();
+        assert!(!working.add(Rc::new(again)), "a row already in the set joins it again");
         for i in [3, 0, 5] {
             working.remove(i);
         }
