@@ -34,7 +34,9 @@
 //!
 //! A model with no norms whose guesses fail goes to a primal active-set method
 //! ([`Qp::active_set_step`]) on the same factorization, and on the rows the guesses built, before
-//! Clarabel: one row joins or leaves at a time, each step keeps every limit, and it cannot cycle
+//! Clarabel; once a guess has failed, the rest of the solve tries the method first
+//! (`benches/suite.py`'s obstacle problems, where most guesses fail: 8 % faster, the same
+//! steps): one row joins or leaves at a time, each step keeps every limit, and it cannot cycle
 //! as the guesses can. On the suite (`cargo bench --bench suite`, two runs beside two without it)
 //! the T = 20 p95 went from 6.0-6.2 to 3.7-3.9 ms and the max from 12.2-12.5 to 6.0-6.1 ms,
 //! Clarabel's share of the time from 30 to 6 %, the median and T = 100 the same;
@@ -428,6 +430,8 @@ pub(crate) struct Qp {
     limits: Vec<LimitRow>,
     /// The sides of the free knots' position limits that are rows of the subproblem.
     guarded: Vec<bool>,
+    /// Whether the last guess of a subproblem's active rows failed.
+    guess_failed: bool,
     /// When Clarabel stops, between two of its iterations, whatever the subproblem's progress.
     pub deadline: Option<Instant>,
     /// Seconds spent in Clarabel so far.
@@ -496,6 +500,7 @@ impl Qp {
             rows: Vec::new(),
             seed: Vec::new(),
             deadline: None,
+            guess_failed: false,
             clarabel_s: 0.0,
         }
     }
@@ -514,7 +519,14 @@ impl Qp {
             }
         }
         self.assemble_objective(model, trust);
-        if let Some(step) = self.guessed_step(model, x).or_else(|| self.active_set_step(model, x)) {
+        // Once a guess has failed, the active-set method goes first: a solve whose steps change
+        // many rows at once (an obstacle's hinges) keeps doing so, and its guesses keep failing.
+        let step = if self.guess_failed {
+            self.active_set_step(model, x).or_else(|| self.guess(model, x))
+        } else {
+            self.guess(model, x).or_else(|| self.active_set_step(model, x))
+        };
+        if let Some(step) = step {
             return QpOutcome::Step(step);
         }
         let clock = Instant::now();
@@ -544,6 +556,13 @@ impl Qp {
                 return QpOutcome::Step(step);
             }
         }
+    }
+
+    /// [`Qp::guessed_step`], noting whether it failed.
+    fn guess(&mut self, model: &ConvexModel, x: &[f64]) -> Option<Vec<f64>> {
+        let step = self.guessed_step(model, x);
+        self.guess_failed = step.is_none();
+        step
     }
 
     /// The subproblem's solution from a guess of the limits active at it and of the hinges at
