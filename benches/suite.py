@@ -6,11 +6,12 @@ Each problem draws a start and a goal within the position limits that the veloci
 within the horizon (no joint needs more than 60 % of the horizon at its speed limit), a person
 (a synthetic reach, or a recorded one with --data, predicted from its first second by the reach
 predictor, placed in front of the robot with a random shift) and, for one problem in four, a box
-or a sphere on the nominal's path, clear of the arm at the start and the goal. Targets at T = 20:
+or a sphere on the nominal's path, clear of the arm at the start and the goal. Each problem's time
+is the median of its own over three passes over the suite (``--passes``). Targets at T = 20:
 median <= 2 ms, p95 <= 5 ms, max <= 15 ms; at T = 100: median <= 20 ms; the objective within
 0.5 % of the reference on 95 % of the problems and never 2 % above it.
 
-Run: python benches/suite.py [--data ../shared/data/luo_berenson_reaching/trajectories] [--seed 0]
+Run: python benches/suite.py [--data ../shared/data/luo_berenson_reaching/trajectories] [--seed 0] [--passes 3]
 """
 
 import argparse
@@ -126,6 +127,17 @@ def solve(problems, from_nominal=False, **settings):
     return records
 
 
+def solve_timed(problems, passes=3):
+    """:func:`solve` in ``passes`` passes over the suite, each problem's times the median of its
+    own, as the core's suite takes them (``cargo bench --bench suite``): a stall of the machine in
+    one pass moves no figure."""
+    runs = [solve(problems) for _ in range(passes)]
+    for k, record in enumerate(runs[0]):
+        for key in ("time", "qp", "clarabel"):
+            record[key] = float(np.median([run[k][key] for run in runs]))
+    return runs[0]
+
+
 def summary(records, reference, timesteps):
     rows = [(r, ref) for r, ref in zip(records, reference) if r["T"] == timesteps]
     if not rows:
@@ -151,11 +163,12 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--n20", type=int, default=100, help="problems at T = 20")
     parser.add_argument("--n100", type=int, default=20, help="problems at T = 100")
+    parser.add_argument("--passes", type=int, default=3, help="passes over the suite; each problem's time the median of its own")
     args = parser.parse_args()
     problems, people = make_suite(args.seed, args.n20, args.n100, args.data)
     solve(problems[:3])  # warm up
     # The reference solves from the nominal alone: no shortcut of the planner's is in it.
-    records, reference = solve(problems), solve(problems, from_nominal=True, **TIGHT)
+    records, reference = solve_timed(problems, args.passes), solve(problems, from_nominal=True, **TIGHT)
     print(f"{len(problems)} problems, {people} people, seed {args.seed}; limits: the URDF's position and velocity limits")
     for timesteps in (20, 100):
         s = summary(records, reference, timesteps)
