@@ -5,10 +5,12 @@
 //! entries lie within `BANDWIDTH * dof` of the diagonal, and so does its Cholesky factor: no fill
 //! outside the band, and no symbolic analysis to find it. Ordered joint by joint where no block
 //! couples two joints, the band is `BANDWIDTH` wide. The guesses of the active rows solve with
-//! the factor once per row, several rows at a time ([`BandCholesky::solve_many`]): on the suite's
-//! `P` at T = 20 (126 free steps, a band of 14), a row's `P^-1 a` took 1.0 us so (1.5 us alone)
-//! against 2.3 us with the general sparse `LDL'` used before (QDLDL's, after its fill-reducing
-//! ordering), and a factorization 8 us against 15 us.
+//! the factor once per row, several rows at a time ([`BandCholesky::solve_many`]). On a matrix of
+//! the pattern of the suite's `P` at T = 20 (126 free steps, a band of 14; a microbenchmark not
+//! kept), a row's `P^-1 a` took 1.0 us four at a time and 1.5 us alone against 2.3 us with the
+//! general sparse `LDL'` used before (QDLDL's, after its fill-reducing ordering), and a
+//! factorization 8 us against 15 us; with the rows shared and built together that came with it,
+//! `benches/suite.py`'s T = 20 problems took 12 % less time.
 
 /// Right-hand sides solved side by side.
 const LANES: usize = 4;
@@ -83,8 +85,7 @@ impl BandCholesky {
 
     /// Solves `P v = rhs` in place for each right-hand side with the last factorization,
     /// [`LANES`] at a time: each loop carries their independent sums side by side, where one
-    /// right-hand side alone waits on each sum before the next (a row's `P^-1 a`, on the suite's
-    /// `P` at T = 20: 1.0 us each against 1.5 us alone, and QDLDL's 2.3 us).
+    /// right-hand side alone waits on each sum before the next (the module's figures).
     pub fn solve_many(&mut self, rhs: &mut [Vec<f64>]) {
         for group in rhs.chunks_mut(LANES) {
             if let [alone] = group {

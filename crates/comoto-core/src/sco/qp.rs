@@ -35,7 +35,7 @@
 //! A model with no norms whose guesses fail goes to a primal active-set method
 //! ([`Qp::active_set_step`]) on the same factorization, and on the rows the guesses built, before
 //! Clarabel; once a guess has failed, the rest of the solve tries the method first
-//! (`benches/suite.py`'s obstacle problems, where most guesses fail: 8 % faster, the same
+//! (`benches/suite.py`'s obstacle problems, where most guesses fail: 5 to 8 % faster, the same
 //! steps): one row joins or leaves at a time, each step keeps every limit, and it cannot cycle
 //! as the guesses can. On the suite (`cargo bench --bench suite`, two runs beside two without it)
 //! the T = 20 p95 went from 6.0-6.2 to 3.7-3.9 ms and the max from 12.2-12.5 to 6.0-6.1 ms,
@@ -316,7 +316,9 @@ impl Rows<'_> {
 
     /// The row `id` ([`Rows::prepare`]).
     fn get(&mut self, id: usize) -> Rc<Guessed> {
-        self.prepare([id]);
+        if self.built[id].is_none() {
+            self.prepare([id]);
+        }
         self.built[id].clone().expect("prepared")
     }
 }
