@@ -46,6 +46,14 @@
 //! each, interleaved), the objectives as near the tight reference as before. Clarabel solves the
 //! rest: a model with norms, a method that fails, and the long horizons'.
 //!
+//! While they iterate, the guesses and the active-set method look at the guarded limits alone,
+//! as Clarabel does, and check the others (at least [`GUARD`] away at `x`) once they hold; a limit
+//! found broken then is guarded for the rest of the solve, and the active-set method starts over.
+//! `cargo bench --bench suite`, four runs beside the build before: T = 20 p95 2.3-2.8 -> 1.5-1.6
+//! ms, max 3.2-3.6 -> 2.8-3.0 ms, Clarabel's share 7 -> 2 %, T = 100 within its noise;
+//! `benches/suite.py`'s per-problem best of five, summed, 168-170 -> 152-157 ms (its obstacle
+//! problems 74-76 -> 68-71 ms), the same subproblems, objectives equal to 4e-5 relative.
+//!
 //! Building a solver (equilibration, ordering, symbolic factorization) costs about half a
 //! subproblem at T = 20 (330 us against some 600 us for its interior-point iterations). Each thread
 //! keeps the last solver it built ([`SPARE`]) for the next subproblem of the same structure in
@@ -623,28 +631,10 @@ impl Qp {
             // A dependent row left out holds only if it is consistent with the others.
             let consistent = rows.iter().all(|g| g.dot(free) - g.bound <= HELD);
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
-            // The worst broken row of each knot's joint: its control points on either side share
-            // the knot's velocity, and rows for both at once can be dependent.
-            let mut broken: Vec<(usize, f64)> = Vec::new();
-            let mut of_group = vec![usize::MAX; self.guarded.len()];
-            for (r, row) in self.limits.iter().enumerate().filter(|(r, _)| !is_active[*r]) {
-                let slack = row.slack(&next);
-                if slack >= 0.0 {
-                    continue;
-                }
-                match of_group.get_mut(row.group) {
-                    Some(&mut b) if b != usize::MAX => {
-                        if broken[b].1 > slack {
-                            broken[b] = (r, slack);
-                        }
-                    }
-                    Some(b) => {
-                        *b = broken.len();
-                        broken.push((r, slack));
-                    }
-                    None => broken.push((r, slack)),
-                }
-            }
+            // The rows the step breaks among the guarded ones; the others are checked once the
+            // guess holds.
+            let guarded = &self.guarded;
+            let mut broken = worst_broken(&self.limits, &next, guarded.len(), |r, row| !is_active[r] && (row.group == RATES || guarded[row.group]));
             let (limit_multipliers, hinge_multipliers) = multipliers.as_slice().split_at(active.len());
             let mut moved = false;
             // A flat hinge the step breaks, or a sloped one it takes below its kink, is put there.
@@ -664,11 +654,16 @@ impl Qp {
             }
             let released = limit_multipliers.iter().any(|&lambda| lambda < 0.0);
             if broken.is_empty() && !released && !moved {
-                if !consistent {
-                    return None;
+                broken = worst_broken(&self.limits, &next, self.guarded.len(), |_, row| row.group != RATES && !self.guarded[row.group]);
+                if broken.is_empty() {
+                    if !consistent {
+                        return None;
+                    }
+                    self.seed = active.iter().zip(limit_multipliers).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
+                    return Some(step);
                 }
-                self.seed = active.iter().zip(limit_multipliers).filter(|(_, l)| **l > 0.0).map(|(g, _)| g.row).collect();
-                return Some(step);
+                // Guarded from now on, as Clarabel's steps guard the limits they overshoot.
+                broken.iter().for_each(|&(r, _)| self.guarded[self.limits[r].group] = true);
             }
             let mut kept = limit_multipliers.iter().map(|&lambda| lambda >= 0.0);
             active.retain(|g| {
@@ -735,6 +730,11 @@ impl Qp {
         let hinge_forms: Vec<Vec<(usize, f64)>> = model.hinges.iter().map(|h| free_form(dof, n, &h.entries)).collect();
         let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(|row| &row.free[..]).chain(hinge_forms.iter().map(|f| &f[..])).collect();
         let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
+        // The ratio test looks at the guarded rows alone, as Clarabel does: an unguarded
+        // position limit is at least `GUARD` away, which a step seldom covers; the solution is
+        // checked against them at the end.
+        let guarded = |r: usize| self.limits.get(r).is_none_or(|row| row.group == RATES || self.guarded[row.group]);
+        let watched: Vec<usize> = (0..forms.len()).filter(|&r| guarded(r)).collect();
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant > 0.0 { Shape::Sloped } else { Shape::Flat }).collect();
         // A sloped hinge's weight times its row is in the gradient.
         rows.prepare((0..shape.len()).filter(|&h| shape[h] == Shape::Sloped).map(|h| n_limits + h).chain(self.seed.iter().copied().filter(|&r| bounds[r] <= HELD)));
@@ -756,8 +756,8 @@ impl Qp {
             let mut direction = at_bounds(&unconstrained, &multipliers, working.rows.iter().map(|g| &**g));
             direction.iter_mut().zip(&delta).for_each(|(p, d)| *p -= d);
             let (mut alpha, mut blocking) = (1.0, None);
-            for (r, form) in forms.iter().enumerate().filter(|(r, _)| !in_working[*r]) {
-                let (rate, value) = (dot(form, &direction), values[r]);
+            for &r in watched.iter().filter(|&&r| !in_working[r]) {
+                let (rate, value) = (dot(forms[r], &direction), values[r]);
                 rates[r] = rate;
                 // How far each row may go: a limit to its bound, a flat hinge up to its kink, a
                 // sloped one down to it.
@@ -772,7 +772,9 @@ impl Qp {
                 }
             }
             delta.iter_mut().zip(&direction).for_each(|(d, p)| *d += alpha * p);
-            values.iter_mut().zip(&rates).zip(&in_working).filter(|(_, w)| !**w).for_each(|((v, p), _)| *v += alpha * p);
+            for &r in watched.iter().filter(|&&r| !in_working[r]) {
+                values[r] += alpha * rates[r];
+            }
             if let Some(r) = blocking {
                 let row = rows.get(r);
                 if let Some(h) = r.checked_sub(n_limits) {
@@ -796,6 +798,12 @@ impl Qp {
             let (worst, most) = working.rows.iter().enumerate().map(excess).fold((0, 0.0), |best, e| if e.1 > best.1 { e } else { best });
             let scale = multipliers.amax().max(heaviest);
             if most <= 1e-12 * scale {
+                // An unguarded limit the solution breaks is guarded, and the method starts over.
+                let broken: Vec<usize> = (0..n_limits).filter(|&r| !guarded(r) && dot(forms[r], &delta) > bounds[r] + HELD).map(|r| self.limits[r].group).collect();
+                if !broken.is_empty() {
+                    broken.into_iter().for_each(|g| self.guarded[g] = true);
+                    return self.active_set_step(model, x);
+                }
                 self.seed = working.rows.iter().zip(multipliers.iter()).filter(|(g, l)| g.row < n_limits && **l > 0.0).map(|(g, _)| g.row).collect();
                 let mut step = vec![0.0; n * dof];
                 step[dof..dof + n_free].copy_from_slice(&delta);
@@ -1017,6 +1025,33 @@ fn at_bounds<'a>(unconstrained: &[f64], multipliers: &DVector<f64>, rows: impl I
     point
 }
 
+/// The rows among `limits` that `include` takes (by index and row) and that `next` breaks, the
+/// worst alone of each group of position limits: a knot's control points on either side share
+/// the knot's velocity, and rows for both at once can be dependent.
+fn worst_broken(limits: &[LimitRow], next: &[f64], n_groups: usize, include: impl Fn(usize, &LimitRow) -> bool) -> Vec<(usize, f64)> {
+    let mut broken: Vec<(usize, f64)> = Vec::new();
+    let mut of_group = vec![usize::MAX; n_groups];
+    for (r, row) in limits.iter().enumerate().filter(|&(r, row)| include(r, row)) {
+        let slack = row.slack(next);
+        if slack >= 0.0 {
+            continue;
+        }
+        match of_group.get_mut(row.group) {
+            Some(&mut b) if b != usize::MAX => {
+                if broken[b].1 > slack {
+                    broken[b] = (r, slack);
+                }
+            }
+            Some(b) => {
+                *b = broken.len();
+                broken.push((r, slack));
+            }
+            None => broken.push((r, slack)),
+        }
+    }
+    broken
+}
+
 /// `form` (over trajectory indices) over the free steps alone.
 fn free_form(dof: usize, n_timesteps: usize, form: &[(usize, f64)]) -> Vec<(usize, f64)> {
     form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect()
@@ -1227,6 +1262,45 @@ mod tests {
             x.iter_mut().zip(&stepped).for_each(|(a, d)| *a += d);
             assert!(qp.limits.iter().all(|row| row.slack(&x) >= -HELD), "the step breaks a limit");
             qp.seed = (0..qp.limits.len()).filter(|&r| qp.limits[r].slack(&x) <= HELD).collect();
+        }
+    }
+
+    /// A step pulled past a position limit that no row guards at first (more than [`GUARD`]
+    /// away) stops at it, by the guesses and by the active-set method alike: both find the limit
+    /// broken once the rows they watch hold, guard it and go on, to the solution Clarabel finds
+    /// with every row in it.
+    #[test]
+    fn a_limit_beyond_the_guard_stops_the_step() {
+        let robot = Arc::new(Robot::iiwa14());
+        let (n, dof) = (20, robot.dof());
+        let limits = Limits::of(&robot);
+        let mut start = vec![0.0; dof];
+        start[0] = limits.upper[0] - 1.5 * GUARD;
+        let problem = Problem::new(robot.clone(), n, 0.1, start.clone(), start, limits).unwrap();
+        let mut model = ConvexModel::new(dof, n);
+        for t in 1..n - 1 {
+            model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
+            // Its minimizer moves joint 0 by up to 0.6 rad, 0.15 rad past the limit, at about
+            // 1 rad/s at most: within the velocity limit.
+            let pull = 1.2 * (std::f64::consts::PI * t as f64 / (n - 1) as f64).sin();
+            model.add_linear(1.0, t, (0..dof).map(|j| if j == 0 { -pull } else { 0.0 }));
+        }
+        let (x, trust) = (problem.straight_line(), 1.0);
+        let mut reference = Qp::new(&problem, 100);
+        reference.guard_all();
+        (reference.settings.tol_gap_abs, reference.settings.tol_gap_rel, reference.settings.tol_feas) = (1e-10, 1e-10, 1e-10);
+        reference.assemble_objective(&model, trust);
+        let solved = reference.solve_guarded(&model, &x).expect("Clarabel solves the subproblem");
+        for active_set in [false, true] {
+            let mut qp = Qp::new(&problem, 100);
+            qp.assemble_objective(&model, trust);
+            assert!(!qp.guarded.iter().any(|&g| g), "no side is guarded at first");
+            let step = if active_set { qp.active_set_step(&model, &x) } else { qp.guessed_step(&model, &x) }.unwrap_or_else(|| panic!("active set: {active_set}; no solution"));
+            let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
+            assert!(qp.limits.iter().all(|row| row.slack(&next) >= -HELD), "active set: {active_set}; the step breaks a limit");
+            assert!(qp.guarded.iter().step_by(2).skip(dof).any(|&g| g), "active set: {active_set}; no upper side of joint 0 is guarded");
+            let gap = step.iter().zip(&solved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(gap < 1e-6, "active set: {active_set}; the steps differ by {gap}");
         }
     }
 
