@@ -49,6 +49,7 @@
 //! While they iterate, the guesses and the active-set method look at the guarded limits alone,
 //! as Clarabel does, and check the others (at least [`GUARD`] away at `x`) once they hold; a limit
 //! found broken then is guarded for the rest of the solve, and the active-set method starts over.
+//! (The guesses of subproblems too large for the method, at T = 100, watch every limit.)
 //! `cargo bench --bench suite`, four runs beside the build before: T = 20 p95 2.3-2.8 -> 1.5-1.6
 //! ms, max 3.2-3.6 -> 2.8-3.0 ms, Clarabel's share 7 -> 2 %, T = 100 within its noise;
 //! `benches/suite.py`'s per-problem best of five, summed, 168-170 -> 152-157 ms (its obstacle
@@ -610,6 +611,9 @@ impl Qp {
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant >= -KINK_NEAR { Shape::Kink } else { Shape::Flat }).collect();
         let mut hinge_rows: Vec<Option<Rc<Guessed>>> = model.hinges.iter().map(|_| None).collect();
         let mut step = vec![0.0; n * dof];
+        // Long horizons, where no active-set method follows, watch every limit as before: their
+        // guesses' rounds are costly, and the gain of watching fewer was measured at T = 20.
+        let watch_all = n_free > ACTIVE_SET_FREE;
         for _ in 0..GUESSES {
             source.prepare((0..shape.len()).filter(|&h| shape[h] != Shape::Flat).map(|h| n_limits + h));
             for (h, _) in shape.iter().enumerate().filter(|(_, s)| **s != Shape::Flat) {
@@ -631,10 +635,11 @@ impl Qp {
             // A dependent row left out holds only if it is consistent with the others.
             let consistent = rows.iter().all(|g| g.dot(free) - g.bound <= HELD);
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
-            // The rows the step breaks among the guarded ones; the others are checked once the
+            // The rows the step breaks among the watched ones; the others are checked once the
             // guess holds.
             let guarded = &self.guarded;
-            let mut broken = worst_broken(&self.limits, &next, guarded.len(), |r, row| !is_active[r] && (row.group == RATES || guarded[row.group]));
+            let watched = |row: &LimitRow| watch_all || row.group == RATES || guarded[row.group];
+            let mut broken = worst_broken(&self.limits, &next, guarded.len(), |r, row| !is_active[r] && watched(row));
             let (limit_multipliers, hinge_multipliers) = multipliers.as_slice().split_at(active.len());
             let mut moved = false;
             // A flat hinge the step breaks, or a sloped one it takes below its kink, is put there.
@@ -654,7 +659,9 @@ impl Qp {
             }
             let released = limit_multipliers.iter().any(|&lambda| lambda < 0.0);
             if broken.is_empty() && !released && !moved {
-                broken = worst_broken(&self.limits, &next, self.guarded.len(), |_, row| row.group != RATES && !self.guarded[row.group]);
+                if !watch_all {
+                    broken = worst_broken(&self.limits, &next, self.guarded.len(), |_, row| row.group != RATES && !self.guarded[row.group]);
+                }
                 if broken.is_empty() {
                     if !consistent {
                         return None;
