@@ -176,9 +176,11 @@ const KINK_NEAR: f64 = 5e-4;
 /// method ([`Qp::active_set_step`]): it changes its working set a row at a time, and the suite's
 /// T = 100 subproblems (686 free variables, some 500 rows active) never finished in [`CHANGES`].
 const ACTIVE_SET_FREE: usize = 300;
-/// Changes of the working set the active-set method may make in one subproblem (on the suite's
-/// T = 20 problems, those that finished took at most 57)...
-const CHANGES: usize = 100;
+/// Changes of the working set the active-set method may make in one subproblem (on the core
+/// suite's T = 20 problems, those that finished took at most 57; a subproblem of `benches/suite.py`'s
+/// problem 83 needs between 100 and 200, and at 100 went on to a failed guess and Clarabel: its
+/// best of five 9.9-12.0 -> 8.2-9.0 ms, every other problem the same)...
+const CHANGES: usize = 200;
 /// ...and rows it may hold.
 const WORKING: usize = 128;
 /// A row whose pivot in the working set's Cholesky factor is below this share of its diagonal
