@@ -174,7 +174,7 @@ const KINK_NEAR: f64 = 5e-4;
 
 /// Subproblems with more free variables than this go to Clarabel rather than the active-set
 /// method ([`Qp::active_set_step`]): it changes its working set a row at a time, and the suite's
-/// T = 100 subproblems (686 free variables, some 500 rows active) never finished in [`CHANGES`].
+/// T = 100 subproblems (686 free variables, some 500 rows active) never finished in 100 changes.
 const ACTIVE_SET_FREE: usize = 300;
 /// Changes of the working set the active-set method may make in one subproblem (on the core
 /// suite's T = 20 problems, those that finished took at most 57; a subproblem of `benches/suite.py`'s
