@@ -38,14 +38,9 @@ pub fn acceleration_ends(dt: f64) -> [SegmentForm; 2] {
 /// `n x dof` trajectory) plus a constant: the central difference at inner knots,
 /// `start_velocity[j]` at the first (the robot's velocity as the motion begins), at rest at the
 /// last.
-pub fn knot_velocity(dof: usize, n: usize, dt: f64, start_velocity: &[f64], t: usize, j: usize) -> (Vec<(usize, f64)>, f64) {
-    if t == 0 {
-        return (Vec::new(), start_velocity[j]);
-    }
-    if t + 1 >= n {
-        return (Vec::new(), 0.0);
-    }
-    (vec![((t + 1) * dof + j, 0.5 / dt), ((t - 1) * dof + j, -0.5 / dt)], 0.0)
+pub fn knot_velocity(dof: usize, n: usize, dt: f64, start_velocity: &[f64], t: usize, j: usize) -> (impl Iterator<Item = (usize, f64)>, f64) {
+    let inner = (t > 0 && t + 1 < n).then(|| [((t + 1) * dof + j, 0.5 / dt), ((t - 1) * dof + j, -0.5 / dt)]);
+    (inner.into_iter().flatten(), if t == 0 { start_velocity[j] } else { 0.0 })
 }
 
 /// The knot velocities of the spline through `x` (`n x dof`, row-major).
@@ -54,7 +49,7 @@ pub fn knot_velocities(x: &[f64], dof: usize, dt: f64, start_velocity: &[f64]) -
     (0..x.len())
         .map(|i| {
             let (form, constant) = knot_velocity(dof, n, dt, start_velocity, i / dof, i % dof);
-            constant + form.iter().map(|&(k, c)| c * x[k]).sum::<f64>()
+            constant + form.map(|(k, c)| c * x[k]).sum::<f64>()
         })
         .collect()
 }

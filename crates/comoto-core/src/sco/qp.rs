@@ -315,8 +315,8 @@ impl Rows<'_> {
         let rows = missing
             .into_iter()
             .map(|id| match id.checked_sub(limits.len()) {
-                None => (id, limits[id].free.clone(), limits[id].slack(x)),
-                Some(h) => (id, free_form(dof, n, &model.hinges[h].entries), -model.hinges[h].constant),
+                None => (id, limits[id].free().to_vec(), limits[id].slack(x)),
+                Some(h) => (id, free_form(dof, n, model.hinges[h].entries.iter().copied()).collect(), -model.hinges[h].constant),
             })
             .collect();
         for row in Guessed::build(rows, self.newton) {
@@ -398,9 +398,10 @@ const RATES: usize = usize::MAX;
 /// One side of a limit, `offset + form . x <= bound`, for a form in the waypoints (trajectory
 /// indices, fixed waypoints included).
 struct LimitRow {
-    form: Vec<(usize, f64)>,
-    /// `form` over the free steps alone.
-    free: Vec<(usize, f64)>,
+    /// The form, then the form over the free steps alone: one allocation per row, since a solve
+    /// builds some 800 rows.
+    terms: Vec<(usize, f64)>,
+    split: usize,
     offset: f64,
     bound: f64,
     /// The rows guarded together: one side of the position limits of one knot's joint (twice its
@@ -411,9 +412,27 @@ struct LimitRow {
 }
 
 impl LimitRow {
+    /// The row of `offset + form . x <= bound`, `form` over trajectory indices.
+    fn new(form: impl ExactSizeIterator<Item = (usize, f64)> + Clone, offset: f64, bound: f64, group: usize, dof: usize, n_timesteps: usize) -> Self {
+        let split = form.len();
+        let mut terms = Vec::with_capacity(2 * split);
+        terms.extend(form.clone());
+        terms.extend(free_form(dof, n_timesteps, form));
+        Self { terms, split, offset, bound, group }
+    }
+
+    fn form(&self) -> &[(usize, f64)] {
+        &self.terms[..self.split]
+    }
+
+    /// The form over the free steps alone.
+    fn free(&self) -> &[(usize, f64)] {
+        &self.terms[self.split..]
+    }
+
     /// How far `x` is inside the bound (negative past it).
     fn slack(&self, x: &[f64]) -> f64 {
-        self.bound - self.offset - self.form.iter().map(|&(i, c)| c * x[i]).sum::<f64>()
+        self.bound - self.offset - self.form().iter().map(|&(i, c)| c * x[i]).sum::<f64>()
     }
 }
 
@@ -736,8 +755,8 @@ impl Qp {
         let n_limits = self.limits.len();
         // The limits' rows (`a . delta <= bound`), then the hinges' arguments (`a . delta + c`),
         // over the free steps.
-        let hinge_forms: Vec<Vec<(usize, f64)>> = model.hinges.iter().map(|h| free_form(dof, n, &h.entries)).collect();
-        let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(|row| &row.free[..]).chain(hinge_forms.iter().map(|f| &f[..])).collect();
+        let hinge_forms: Vec<Vec<(usize, f64)>> = model.hinges.iter().map(|h| free_form(dof, n, h.entries.iter().copied()).collect()).collect();
+        let forms: Vec<&[(usize, f64)]> = self.limits.iter().map(LimitRow::free).chain(hinge_forms.iter().map(|f| &f[..])).collect();
         let dot = |form: &[(usize, f64)], v: &[f64]| form.iter().map(|&(col, c)| c * v[col]).sum::<f64>();
         // The ratio test looks at the guarded rows alone, as Clarabel does: an unguarded
         // position limit is at least `GUARD` away, which a step seldom covers; the solution is
@@ -954,7 +973,7 @@ impl Qp {
         self.cones.clear();
         let mut row = 0;
         for limit in self.limits.iter().filter(|row| row.group == RATES || self.guarded[row.group]) {
-            for &(c, coefficient) in &limit.free {
+            for &(c, coefficient) in limit.free() {
                 self.a.push(row, c, coefficient);
             }
             self.b.push(limit.slack(x));
@@ -1062,8 +1081,8 @@ fn worst_broken(limits: &[LimitRow], next: &[f64], n_groups: usize, include: imp
 }
 
 /// `form` (over trajectory indices) over the free steps alone.
-fn free_form(dof: usize, n_timesteps: usize, form: &[(usize, f64)]) -> Vec<(usize, f64)> {
-    form.iter().filter_map(|&(i, c)| Some((column(dof, n_timesteps, i)?, c))).collect()
+fn free_form(dof: usize, n_timesteps: usize, form: impl IntoIterator<Item = (usize, f64)>) -> impl Iterator<Item = (usize, f64)> {
+    form.into_iter().filter_map(move |(i, c)| Some((column(dof, n_timesteps, i)?, c)))
 }
 
 /// Column of the step of trajectory index `i`, or `None` at the fixed waypoints.
@@ -1076,10 +1095,12 @@ fn column(dof: usize, n_timesteps: usize, i: usize) -> Option<usize> {
 /// a constant, the knot velocities expanded.
 fn waypoint_form(problem: &Problem, form: spline::SegmentForm, k: usize, j: usize) -> (Vec<(usize, f64)>, f64) {
     let (dof, n) = (problem.robot().dof(), problem.n_timesteps());
-    let (mut out, mut offset) = (vec![(k * dof + j, form[0]), ((k + 1) * dof + j, form[1])], 0.0);
+    let mut out = Vec::with_capacity(6);
+    out.extend([(k * dof + j, form[0]), ((k + 1) * dof + j, form[1])]);
+    let mut offset = 0.0;
     for (knot, coefficient) in [(k, form[2]), (k + 1, form[3])] {
         let (terms, constant) = spline::knot_velocity(dof, n, problem.dt_s(), problem.start_velocity(), knot, j);
-        out.extend(terms.into_iter().map(|(i, c)| (i, coefficient * c)));
+        out.extend(terms.map(|(i, c)| (i, coefficient * c)));
         offset += coefficient * constant;
     }
     (out, offset)
@@ -1100,14 +1121,14 @@ fn waypoint_form(problem: &Problem, form: spline::SegmentForm, k: usize, j: usiz
 fn limit_rows(problem: &Problem) -> Vec<LimitRow> {
     let (dof, n, dt) = (problem.robot().dof(), problem.n_timesteps(), problem.dt_s());
     let limits = problem.limits();
-    let mut rows = Vec::new();
+    // Two sides of two controls per free knot, of one control and of two accelerations per segment.
+    let mut rows = Vec::with_capacity(2 * dof * (2 * (n - 2) + 3 * (n - 1)));
     // A position limit's rows are guarded by the side of its knot's joint (`Some` free index).
     let mut add = |(form, offset): (Vec<(usize, f64)>, f64), lower: f64, upper: f64, knot: Option<usize>| {
         for (side, (sign, bound)) in [(1.0, upper), (-1.0, -lower)].into_iter().enumerate() {
             if bound.is_finite() {
                 let group = knot.map_or(RATES, |k| 2 * k + side);
-                let form: Vec<(usize, f64)> = form.iter().map(|&(i, c)| (i, sign * c)).collect();
-                rows.push(LimitRow { free: free_form(dof, n, &form), form, offset: sign * offset, bound, group });
+                rows.push(LimitRow::new(form.iter().map(|&(i, c)| (i, sign * c)), sign * offset, bound, group, dof, n));
             }
         }
     };
@@ -1325,10 +1346,10 @@ mod tests {
         let mut working = Working::default();
         // Rows of joints 0 and 1 on neighbouring knots and segments: they share waypoints.
         for r in [112, 142, 574, 602, 116, 174, 576, 618] {
-            let row = Guessed::build(vec![(r, qp.limits[r].free.clone(), 0.1)], newton).pop().unwrap();
+            let row = Guessed::build(vec![(r, qp.limits[r].free().to_vec(), 0.1)], newton).pop().unwrap();
             assert!(working.add(Rc::new(row)), "row {r} does not join");
         }
-        let again = Guessed::build(vec![(142, qp.limits[142].free.clone(), 0.2)], newton).pop().unwrap();
+        let again = Guessed::build(vec![(142, qp.limits[142].free().to_vec(), 0.2)], newton).pop().unwrap();
         assert!(!working.add(Rc::new(again)), "a row already in the set joins it again");
         for i in [3, 0, 5] {
             working.remove(i);
