@@ -398,8 +398,9 @@ const RATES: usize = usize::MAX;
 /// One side of a limit, `offset + form . x <= bound`, for a form in the waypoints (trajectory
 /// indices, fixed waypoints included).
 struct LimitRow {
-    /// The form, then the form over the free steps alone: one allocation per row, since a solve
-    /// builds some 800 rows.
+    /// The form, then the form over the free steps alone, in one allocation: every solve builds
+    /// its some 800 rows anew (at T = 20, 133 us as two vectors each built through temporaries,
+    /// 44 us so).
     terms: Vec<(usize, f64)>,
     split: usize,
     offset: f64,
