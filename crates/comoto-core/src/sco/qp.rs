@@ -400,7 +400,7 @@ const RATES: usize = usize::MAX;
 struct LimitRow {
     /// The form, then the form over the free steps alone, in one allocation: every solve builds
     /// its some 800 rows anew (at T = 20, 133 us as two vectors each built through temporaries,
-    /// 44 us so).
+    /// 44 us so, in a scratch timing not kept).
     terms: Vec<(usize, f64)>,
     split: usize,
     offset: f64,
@@ -429,6 +429,12 @@ impl LimitRow {
     /// The form over the free steps alone.
     fn free(&self) -> &[(usize, f64)] {
         &self.terms[self.split..]
+    }
+
+    /// Whether the row is in the subproblem, given the sides guarded: every rate limit, a
+    /// position limit once its side is guarded.
+    fn is_guarded(&self, guarded: &[bool]) -> bool {
+        self.group == RATES || guarded[self.group]
     }
 
     /// How far `x` is inside the bound (negative past it).
@@ -579,7 +585,7 @@ impl Qp {
             let next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + d).collect();
             let mut overshoot = false;
             for row in &self.limits {
-                if row.group != RATES && !self.guarded[row.group] && row.slack(&next) < 0.0 {
+                if !row.is_guarded(&self.guarded) && row.slack(&next) < 0.0 {
                     self.guarded[row.group] = true;
                     overshoot = true;
                 }
@@ -660,8 +666,7 @@ impl Qp {
             // The rows the step breaks among the watched ones; the others are checked once the
             // guess holds.
             let guarded = &self.guarded;
-            let watched = |row: &LimitRow| watch_all || row.group == RATES || guarded[row.group];
-            let mut broken = worst_broken(&self.limits, &next, guarded.len(), |r, row| !is_active[r] && watched(row));
+            let mut broken = worst_broken(&self.limits, &next, guarded.len(), |r, row| !is_active[r] && (watch_all || row.is_guarded(guarded)));
             let (limit_multipliers, hinge_multipliers) = multipliers.as_slice().split_at(active.len());
             let mut moved = false;
             // A flat hinge the step breaks, or a sloped one it takes below its kink, is put there.
@@ -682,7 +687,7 @@ impl Qp {
             let released = limit_multipliers.iter().any(|&lambda| lambda < 0.0);
             if broken.is_empty() && !released && !moved {
                 if !watch_all {
-                    broken = worst_broken(&self.limits, &next, self.guarded.len(), |_, row| row.group != RATES && !self.guarded[row.group]);
+                    broken = worst_broken(&self.limits, &next, self.guarded.len(), |_, row| !row.is_guarded(&self.guarded));
                 }
                 if broken.is_empty() {
                     if !consistent {
@@ -762,7 +767,7 @@ impl Qp {
         // The ratio test looks at the guarded rows alone, as Clarabel does: an unguarded
         // position limit is at least `GUARD` away, which a step seldom covers; the solution is
         // checked against them at the end.
-        let guarded = |r: usize| self.limits.get(r).is_none_or(|row| row.group == RATES || self.guarded[row.group]);
+        let guarded = |r: usize| self.limits.get(r).is_none_or(|row| row.is_guarded(&self.guarded));
         let watched: Vec<usize> = (0..forms.len()).filter(|&r| guarded(r)).collect();
         let mut shape: Vec<Shape> = model.hinges.iter().map(|h| if h.constant > 0.0 { Shape::Sloped } else { Shape::Flat }).collect();
         // A sloped hinge's weight times its row is in the gradient.
@@ -973,7 +978,7 @@ impl Qp {
         self.b.clear();
         self.cones.clear();
         let mut row = 0;
-        for limit in self.limits.iter().filter(|row| row.group == RATES || self.guarded[row.group]) {
+        for limit in self.limits.iter().filter(|row| row.is_guarded(&self.guarded)) {
             for &(c, coefficient) in limit.free() {
                 self.a.push(row, c, coefficient);
             }
@@ -1221,21 +1226,28 @@ mod tests {
         (problem, model, 0.3)
     }
 
-    /// The sides of the position limits within [`GUARD`] of the knots are rows from the first
-    /// subproblem on, however small its trust size, and no others.
-    #[test]
-    fn the_sides_within_reach_of_a_limit_are_guarded_whatever_the_trust_size() {
+    /// A T = 20 problem of the iiwa holding joint 0 `gap` below its upper limit, the others at
+    /// zero, far from theirs; and a model of unit curvature in every free step.
+    fn held_below_the_upper_limit(gap: f64) -> (Problem, ConvexModel) {
         let robot = Arc::new(Robot::iiwa14());
         let (n, dof) = (20, robot.dof());
         let limits = Limits::of(&robot);
-        // Joint 0 held 0.2 below its upper limit, the others at zero, far from theirs.
         let mut start = vec![0.0; dof];
-        start[0] = limits.upper[0] - 0.2;
+        start[0] = limits.upper[0] - gap;
         let problem = Problem::new(robot.clone(), n, 0.1, start.clone(), start, limits).unwrap();
         let mut model = ConvexModel::new(dof, n);
         for t in 1..n - 1 {
             model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
         }
+        (problem, model)
+    }
+
+    /// The sides of the position limits within [`GUARD`] of the knots are rows from the first
+    /// subproblem on, however small its trust size, and no others.
+    #[test]
+    fn the_sides_within_reach_of_a_limit_are_guarded_whatever_the_trust_size() {
+        let (problem, model) = held_below_the_upper_limit(0.2);
+        let dof = problem.robot().dof();
         let mut qp = Qp::new(&problem, 100);
         assert!(matches!(qp.solve(&model, &problem.straight_line(), 1e-3), QpOutcome::Step(_)));
         for (group, &guarded) in qp.guarded.iter().enumerate() {
@@ -1302,15 +1314,9 @@ mod tests {
     /// with every row in it.
     #[test]
     fn a_limit_beyond_the_guard_stops_the_step() {
-        let robot = Arc::new(Robot::iiwa14());
-        let (n, dof) = (20, robot.dof());
-        let limits = Limits::of(&robot);
-        let mut start = vec![0.0; dof];
-        start[0] = limits.upper[0] - 1.5 * GUARD;
-        let problem = Problem::new(robot.clone(), n, 0.1, start.clone(), start, limits).unwrap();
-        let mut model = ConvexModel::new(dof, n);
+        let (problem, mut model) = held_below_the_upper_limit(1.5 * GUARD);
+        let (n, dof) = (problem.n_timesteps(), problem.robot().dof());
         for t in 1..n - 1 {
-            model.add_waypoint_combination(1.0, &[(t, 1.0)], &vec![0.0; dof]);
             // Its minimizer moves joint 0 by up to 0.6 rad, 0.15 rad past the limit, at about
             // 1 rad/s at most: within the velocity limit.
             let pull = 1.2 * (std::f64::consts::PI * t as f64 / (n - 1) as f64).sin();
